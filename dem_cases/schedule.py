@@ -1,0 +1,152 @@
+r"""The step plan of a scene: time step, phase lengths, output intervals and the fill.
+
+Everything here is in LIGGGHTS steps or SI, derived once from a
+:class:`~dem_cases.spec.Scene` and written to ``scene.json`` so that the
+runner, the post-processing and the report all read the same numbers.
+
+The drum is filled at rest, in batches: each batch is dropped into the part
+of the drum above the final level surface, sparse enough to insert without
+overlaps, and the next one waits until the previous has fallen across the
+drum. The bed then settles, the drum starts to turn, and dumps are written
+from the first rotating step to the last.
+"""
+
+import math
+from dataclasses import asdict, dataclass
+
+from dem_cases import physics
+from dem_cases.physics import NEIGHBOR_SKIN
+from dem_cases.errors import SceneError
+from dem_cases.spec import Scene
+
+INSERTION_PACKING = 0.25
+"""Volume fraction of one batch in the insertion region: sparse enough to place without overlaps."""
+
+SETTLE_TIME = 20.0
+"""Least time (sqrt(d/g)) left after the last batch for the bed to come to rest."""
+
+THERMO_INTERVAL = 0.5
+"""Time (sqrt(d/g)) between thermo lines: the diagnostics' time resolution."""
+
+RESTARTS_PER_RUN = 10
+"""About this many restart files are written over the rotating phases."""
+
+
+@dataclass(frozen=True)
+class Fill:
+    """How the grains are inserted: `batches` drops of `batch_size`, every `every_steps`."""
+
+    particle_count: int
+    batches: int
+    batch_size: int
+    every_steps: int
+    region_floor: float
+    """Lowest height of the insertion region above the drum axis (d)."""
+
+
+@dataclass(frozen=True)
+class Schedule:
+    """Step counts of a scene. ``fill`` ends at step ``fill``; the run ends at ``total``."""
+
+    timestep_si: float
+    fill: int
+    transient: int
+    average: int
+    dump_every: int
+    thermo_every: int
+    restart_every: int
+    insertion: Fill
+
+    @property
+    def total(self) -> int:
+        """The last step of the run."""
+        return self.fill + self.transient + self.average
+
+    def to_dict(self) -> dict:
+        """Plain data for ``scene.json``."""
+        data = asdict(self)
+        data["total"] = self.total
+        return data
+
+
+def _steps(seconds: float, timestep_si: float) -> int:
+    return max(1, math.ceil(seconds / timestep_si - 1e-9))
+
+
+def _round_up(steps: int, multiple: int) -> int:
+    return multiple * max(1, math.ceil(steps / multiple))
+
+
+def plan_fill(scene: Scene, timestep_si: float) -> Fill:
+    """Size the batches that fill the drum (see the module docstring)."""
+    drum = scene.drum
+    count = physics.particle_count(scene)
+    # Region: inside a cylinder one diameter in from the drum wall, above the
+    # final level surface by one diameter, and clear of the end walls.
+    radius = drum.radius - 1.0
+    floor = min(physics.surface_height(drum.fill_fraction) * drum.radius + 1.0, radius - 1.5)
+    half_angle = math.acos(max(-1.0, floor / radius))
+    area = radius**2 * (2.0 * half_angle - math.sin(2.0 * half_angle)) / 2.0
+    depth = drum.thickness - (0.0 if drum.end_walls == "periodic" else NEIGHBOR_SKIN)
+    capacity = max(1, int(INSERTION_PACKING * area * depth / (math.pi / 6.0)))
+    batches = math.ceil(count / capacity)
+    fall_time = math.sqrt(2.0 * 2.0 * drum.radius)  # across the diameter, from rest
+    every = _steps(fall_time * physics.time_unit_si(scene.grains.diameter_m), timestep_si)
+    return Fill(
+        particle_count=count,
+        batches=batches,
+        batch_size=math.ceil(count / batches),
+        every_steps=every,
+        region_floor=floor,
+    )
+
+
+def plan_schedule(scene: Scene) -> Schedule:
+    """Turn the scene's durations into steps.
+
+    The rotating phases are rounded up to whole dump intervals, so that the
+    frames are evenly spaced and the last step is dumped.
+
+    Raises
+    ------
+    SceneError
+        If ``phases.fill`` is too short to insert every batch and let the bed
+        settle, or ``numerics.dump_interval`` is longer than the averaging.
+    """
+    times = physics.contact_times(scene)
+    dt = times.timestep_si
+    omega_si = scene.drum.omega / physics.time_unit_si(scene.grains.diameter_m)
+    unit = physics.time_unit_si(scene.grains.diameter_m)
+
+    fill = plan_fill(scene, dt)
+    fill_steps = _steps(scene.phases.fill.to_seconds(omega_si), dt)
+    needed = fill.batches * fill.every_steps + _steps(SETTLE_TIME * unit, dt)
+    if fill_steps < needed:
+        msg = (
+            f"phases.fill lasts {fill_steps * dt:.4g} s, too short to drop {fill.particle_count}"
+            f" grains in {fill.batches} batches and let them settle; allowed: >= {needed * dt:.4g} s"
+        )
+        raise SceneError(msg)
+
+    dump_every = _steps(scene.numerics.dump_interval.to_seconds(omega_si), dt)
+    average = _steps(scene.phases.average.to_seconds(omega_si), dt)
+    if dump_every > average:
+        msg = (
+            f"numerics.dump_interval is {dump_every * dt:.4g} s, longer than phases.average"
+            f" ({average * dt:.4g} s); allowed: <= the averaging time"
+        )
+        raise SceneError(msg)
+    transient = _round_up(_steps(scene.phases.transient.to_seconds(omega_si), dt), dump_every)
+    average = _round_up(average, dump_every)
+    rotating = transient + average
+    restart_every = _round_up(rotating // RESTARTS_PER_RUN, dump_every)
+    return Schedule(
+        timestep_si=dt,
+        fill=fill_steps,
+        transient=transient,
+        average=average,
+        dump_every=dump_every,
+        thermo_every=_steps(THERMO_INTERVAL * unit, dt),
+        restart_every=restart_every,
+        insertion=fill,
+    )
