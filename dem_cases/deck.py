@@ -370,6 +370,19 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
     }
 
 
+RUN_STATE = ("dumps", "restart", "diagnostics.json", "log.liggghts*")
+"""What a run leaves in its folder; rendering anew removes it, since it belongs to the old deck."""
+
+
+def _clear_run_state(rundir: Path) -> None:
+    for pattern in RUN_STATE:
+        for path in rundir.glob(pattern):
+            if path.is_dir():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
+
+
 def render_deck(scene: Scene, rundir: str | Path, *, dump_format: str = "text") -> Path:
     """Write the decks, meshes and ``scene.json`` of `scene` into `rundir`.
 
@@ -378,7 +391,9 @@ def render_deck(scene: Scene, rundir: str | Path, *, dump_format: str = "text") 
     scene : Scene
         A validated scene.
     rundir : path-like
-        The run folder; created if missing. Files already there are replaced.
+        The run folder; created if missing. Files already there are
+        replaced, and the dumps, restarts, logs and diagnostics of an earlier
+        run there are removed.
     dump_format : {"text", "binary"}
         Text dumps are read by MDAnalysis; binary ones by the faster numpy path.
 
@@ -415,6 +430,7 @@ def render_deck(scene: Scene, rundir: str | Path, *, dump_format: str = "text") 
     scene_json = rundir / "scene.json"
     try:
         scene_json.unlink(missing_ok=True)
+        _clear_run_state(rundir)
         for name, text in files.items():
             with atomic_open(rundir / name) as handle:
                 handle.write(text)

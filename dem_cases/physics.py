@@ -28,12 +28,23 @@ HERTZ_BOUND = 0.1
 NEIGHBOR_SKIN = 0.25
 """Neighbour-list skin (d); see ``benchmarks/dem_throughput.py`` for how it was chosen."""
 
-DEFAULT_PACKING_FRACTION = 0.55
-"""Mean volume fraction of a settled monodisperse bed between end walls about 2.3 d apart.
+PACKING_BETWEEN_WALLS = 0.517
+"""Volume fraction of a settled monodisperse bed between end walls about 2.3 d apart.
 
-Used only to size the fill. The end walls and the drum wall order the
-grains and lower the packing below the bulk random value (about 0.6); the
-figure was calibrated on the bundled scenes (see ``docs/dem.md``).
+Used only to size the fill, when the scene gives no ``numerics.packing_fraction``.
+The end walls order the grains and lower the packing below the bulk random
+value; calibrated on the bundled smoke (H = 10 d) and default (H = 20 d)
+scenes so that the rolling bed fills the drum as asked (see ``docs/dem.md``).
+"""
+
+PACKING_PERIODIC = 0.58
+"""Estimated volume fraction of a settled bed with periodic end walls (not calibrated)."""
+
+WALL_DEPLETION = 0.215
+"""Thickness (d) of the layer along the drum wall that holds no grain volume, in effect.
+
+The first layer of grains cannot fill the space against the curved wall;
+calibrated with :data:`PACKING_BETWEEN_WALLS`.
 """
 
 
@@ -138,24 +149,35 @@ def velocity_unit_si(diameter_m: float) -> float:
     return math.sqrt(GRAVITY_SI * diameter_m)
 
 
+def packing_fraction(scene: "Scene") -> float:
+    """The bed's volume fraction used to size the fill: the scene's, or the calibrated default."""
+    if scene.numerics.packing_fraction is not None:
+        return scene.numerics.packing_fraction
+    return PACKING_PERIODIC if scene.drum.end_walls == "periodic" else PACKING_BETWEEN_WALLS
+
+
 def particle_count(scene: "Scene") -> int:
     r"""Number of grains that fill the drum to `drum.fill_fraction`.
 
     Notes
     -----
-    The bed occupies ``fill_fraction`` of the drum's cross-section
-    :math:`\pi H^2` over the thickness W, at the mean packing
-    ``numerics.packing_fraction`` :math:`\nu`:
+    The bed fills the circular segment of area :math:`A = f \pi H^2` under a
+    level surface, bounded by an arc of the drum wall of length
+    :math:`L = 2 \alpha H`, with :math:`\alpha` from :func:`segment_half_angle`.
+    Against the wall a layer of thickness :math:`\delta` (:data:`WALL_DEPLETION`)
+    holds no grain volume, in effect; the rest packs at :math:`\nu`
+    (:func:`packing_fraction`) over the thickness W:
 
-    .. math:: N = \frac{f \pi H^2 W \nu}{\pi / 6} = 6 f H^2 W \nu
+    .. math:: N = \frac{\nu W (A - \delta L)}{\pi / 6}
 
     Examples
     --------
-    A half-filled drum of H = 20 d, W = 2.33 d at 0.55 holds about 1540 grains.
+    A half-filled drum of H = 20 d, W = 2.33 d holds about 1410 grains.
     """
     drum = scene.drum
-    return round(6.0 * drum.fill_fraction * drum.radius**2 * drum.thickness
-                 * scene.numerics.packing_fraction)
+    area = drum.fill_fraction * math.pi * drum.radius**2
+    arc = 2.0 * segment_half_angle(drum.fill_fraction) * drum.radius
+    return round(packing_fraction(scene) * drum.thickness * (area - WALL_DEPLETION * arc) * 6.0 / math.pi)
 
 
 def segment_fill(half_angle: float) -> float:
@@ -185,3 +207,40 @@ def segment_centroid_distance(half_angle: float) -> float:
 def surface_height(fill_fraction: float) -> float:
     """Height of a level free surface above the drum axis, per unit radius (negative below)."""
     return -math.cos(segment_half_angle(fill_fraction))
+
+
+def fill_from_centroid(distance: float, *, drum_radius: float) -> float:
+    r"""Fill fraction of a drum whose bed has its centroid `distance` from the axis.
+
+    Parameters
+    ----------
+    distance : float
+        Distance from the drum axis to the centre of mass of the grains (d).
+    drum_radius : float
+        H (d).
+
+    Returns
+    -------
+    float
+        The fraction of the drum's cross-section below the free surface.
+
+    Notes
+    -----
+    A bed with a plane free surface fills a circular segment, whose centroid
+    lies on the normal to the surface through the axis. The grain centres
+    fill a segment of the disc of radius :math:`\rho = H - 1/2`, so the
+    half-angle :math:`\alpha` solves :math:`\bar r(\alpha) = \text{distance}/\rho`
+    (:func:`segment_centroid_distance`). The free surface lies half a
+    diameter above the top centres, at :math:`\rho\cos\alpha - 1/2` from the
+    axis on the bed side, and the fill is the segment of the drum below it.
+    The inclined, slightly S-shaped surface of a rolling bed makes this an
+    estimate, good to about a percent in a half-filled drum.
+    """
+    rho = drum_radius - 0.5
+    ratio = distance / rho
+    if not 0.0 < ratio < segment_centroid_distance(1e-3):
+        msg = f"distance={distance!r} must lie strictly inside the drum of radius {drum_radius!r}"
+        raise ValueError(msg)
+    alpha = brentq(lambda a: segment_centroid_distance(a) - ratio, 1e-3, math.pi - 1e-9, xtol=1e-13)
+    offset = (rho * math.cos(alpha) - 0.5) / drum_radius
+    return segment_fill(math.acos(min(1.0, max(-1.0, offset))))

@@ -104,8 +104,10 @@ def plan_fill(scene: Scene, timestep_si: float) -> Fill:
 def plan_schedule(scene: Scene) -> Schedule:
     """Turn the scene's durations into steps.
 
-    The rotating phases are rounded up to whole dump intervals, so that the
-    frames are evenly spaced and the last step is dumped.
+    Every phase is rounded up to whole dump intervals. LIGGGHTS dumps on
+    steps that are multiples of the interval, so the frames then start on
+    the first turning step, are evenly spaced and end on the last step;
+    restarts fall on dump steps too.
 
     Raises
     ------
@@ -119,7 +121,8 @@ def plan_schedule(scene: Scene) -> Schedule:
     unit = physics.time_unit_si(scene.grains.diameter_m)
 
     fill = plan_fill(scene, dt)
-    fill_steps = _steps(scene.phases.fill.to_seconds(omega_si), dt)
+    dump_every = _steps(scene.numerics.dump_interval.to_seconds(omega_si), dt)
+    fill_steps = _round_up(_steps(scene.phases.fill.to_seconds(omega_si), dt), dump_every)
     needed = fill.batches * fill.every_steps + _steps(SETTLE_TIME * unit, dt)
     if fill_steps < needed:
         msg = (
@@ -128,7 +131,6 @@ def plan_schedule(scene: Scene) -> Schedule:
         )
         raise SceneError(msg)
 
-    dump_every = _steps(scene.numerics.dump_interval.to_seconds(omega_si), dt)
     average = _steps(scene.phases.average.to_seconds(omega_si), dt)
     if dump_every > average:
         msg = (

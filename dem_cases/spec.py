@@ -100,11 +100,12 @@ class Numerics(_Strict):
         gt=0, le=physics.RAYLEIGH_BOUND, description="time step / Rayleigh time"
     )
     dump_interval: Duration
-    packing_fraction: float = Field(
-        default=physics.DEFAULT_PACKING_FRACTION,
+    packing_fraction: float | None = Field(
+        default=None,
         gt=0.3,
         lt=0.74,
-        description="mean volume fraction of the settled bed, used to size the fill",
+        description="volume fraction of the settled bed, used to size the fill;"
+        " default: calibrated for end walls about 2.3 d apart",
     )
 
 

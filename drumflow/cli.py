@@ -5,6 +5,7 @@ status 2; nothing else is printed and nothing is written. Anything else is a
 bug and keeps its traceback.
 """
 
+import argparse
 import sys
 from collections.abc import Callable, Sequence
 
@@ -37,3 +38,14 @@ def run_cli(main: Callable[[Sequence[str] | None], int | None], argv: Sequence[s
         print("error: interrupted", file=sys.stderr)
         return 130
     return 0 if status is None else int(status)
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """An argparse parser whose usage errors are one line and exit 2.
+
+    Plain argparse prints the whole usage block before the error; drumflow's
+    commands print only the error and point at ``--help``.
+    """
+
+    def error(self, message: str):  # noqa: D102 - argparse's hook
+        self.exit(EXIT_USAGE, f"error: {self.prog}: {message} (see --help)\n")

@@ -1,0 +1,3 @@
+from dem_cases.cli import entry
+
+entry()

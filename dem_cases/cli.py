@@ -1,0 +1,91 @@
+"""``python -m dem_cases``: validate scenes, render decks and run them in LIGGGHTS.
+
+Commands
+--------
+check SCENE.yaml
+    Validate a scene and print its particle count, time step and steps.
+render SCENE.yaml -o RUNDIR
+    Write the LIGGGHTS decks, meshes and ``scene.json`` into RUNDIR.
+run RUNDIR [--np N] [--force] [--fresh]
+    Run (or resume) the case and write ``diagnostics.json``.
+"""
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from dem_cases.deck import DUMP_PATTERN, render_deck
+from dem_cases.runner import run_case
+from dem_cases.schedule import plan_schedule
+from dem_cases.spec import load_scene
+from drumflow.cli import ArgumentParser, run_cli
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive integer")
+    return value
+
+
+def build_parser() -> ArgumentParser:
+    parser = ArgumentParser(prog="python -m dem_cases", description=__doc__.split("\n\n")[0])
+    commands = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
+
+    check = commands.add_parser("check", help="validate a scene file")
+    check.add_argument("scene", type=Path, help="scene YAML file")
+
+    render = commands.add_parser("render", help="render a scene into a run folder")
+    render.add_argument("scene", type=Path, help="scene YAML file")
+    render.add_argument("-o", "--output", type=Path, required=True, metavar="RUNDIR",
+                        help="run folder to write")
+    render.add_argument("--dump-format", choices=sorted(DUMP_PATTERN), default="text",
+                        help="text dumps (MDAnalysis) or binary ones (fast numpy path); default text")
+
+    run = commands.add_parser("run", help="run or resume a rendered case in LIGGGHTS")
+    run.add_argument("rundir", type=Path, help="run folder made by 'render'")
+    run.add_argument("--np", type=_positive_int, default=1, metavar="N",
+                     help="MPI processes (mpirun -np N); default 1")
+    run.add_argument("--force", action="store_true",
+                     help="run even if the time step exceeds the Rayleigh or Hertz bound")
+    run.add_argument("--fresh", action="store_true",
+                     help="start from step 0, discarding restarts and a finished run")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    if args.command == "check":
+        scene = load_scene(args.scene)
+        schedule = plan_schedule(scene)
+        summary = {
+            "particle_count": schedule.insertion.particle_count,
+            "timestep_si": schedule.timestep_si,
+            "steps": {"fill": schedule.fill, "transient": schedule.transient,
+                      "average": schedule.average, "total": schedule.total},
+        }
+        print(f"{args.scene}: valid scene")
+        print(json.dumps(summary, indent=2))
+    elif args.command == "render":
+        scene = load_scene(args.scene)
+        path = render_deck(scene, args.output, dump_format=args.dump_format)
+        print(f"rendered {args.scene} into {args.output} ({path.name})")
+    elif args.command == "run":
+        diagnostics = run_case(args.rundir, nprocs=args.np, force=args.force, fresh=args.fresh)
+        print(
+            f"{args.rundir}: {diagnostics['steps_done']} steps, {diagnostics['atoms']} grains,"
+            f" wall slip {diagnostics['wall_slip_ratio']:.3f}, fill {diagnostics['fill_fraction']:.3f}"
+            f" (requested {diagnostics['fill_fraction_requested']}),"
+            f" theta {diagnostics['theta_deg']:.1f} deg;"
+            f" dumps in {args.rundir / 'dumps'}, diagnostics in {args.rundir / 'diagnostics.json'}"
+        )
+    return 0
+
+
+def entry() -> None:
+    sys.exit(run_cli(main))

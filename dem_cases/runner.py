@@ -1,0 +1,396 @@
+r"""Run a rendered case in LIGGGHTS: progress, restarts, resume and loud failure.
+
+:func:`run_case` drives ``liggghts`` (under ``mpirun`` for more than one
+process) in a run folder made by :func:`dem_cases.deck.render_deck`:
+
+- before the run it checks the deck's time step against the Rayleigh and
+  Hertz bounds and refuses a step above them unless ``force`` is given;
+- it reads LIGGGHTS' thermo output as it comes and shows the percentage done
+  with an estimate of the time left;
+- it stops the run and raises :class:`~dem_cases.errors.RunError` with the
+  LIGGGHTS error line on ``ERROR``, lost atoms or a kinetic-energy blow-up;
+- run again after a kill, it resumes from the newest complete restart file
+  and ends at the same final step;
+- only when every step is done does it write ``diagnostics.json``, so a
+  folder holding that file holds a finished run, and running it again
+  does nothing.
+
+Each attempt writes ``log.liggghts``; the log of an earlier, interrupted
+attempt is kept as ``log.liggghts.1``, ``.2`` and so on, and the diagnostics
+read them all.
+"""
+
+import ctypes
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from dem_cases import physics
+from dem_cases.diagnostics import compute_diagnostics
+from dem_cases.errors import RenderError, RunError
+from dem_cases.logs import LogParser, ThermoRow, parse_log
+from drumflow.io import write_json
+
+LOG_NAME = "log.liggghts"
+DIAGNOSTICS_NAME = "diagnostics.json"
+KEEP_RESTARTS = 2
+"""Restart files kept: the newest complete one and the one before it."""
+
+BLOWUP_FACTOR = 100.0
+"""A kinetic energy this many times that of every grain moving at the impact speed is a blow-up."""
+
+_RESTART = re.compile(r"drum\.(\d+)\.restart$")
+
+
+def read_run_folder(rundir: str | Path) -> dict:
+    """Load ``scene.json`` of a rendered run folder.
+
+    Raises
+    ------
+    RenderError
+        If the folder or its ``scene.json`` is missing or unreadable.
+    """
+    path = Path(rundir) / "scene.json"
+    try:
+        data = json.loads(path.read_text())
+        data["derived"]["steps"]["total"]  # noqa: B018 - the key the runner needs most
+    except FileNotFoundError:
+        raise RenderError(f"{path}: not found; render the case first (python -m dem_cases render)") from None
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise RenderError(f"{path}: not a drumflow scene.json ({exc})") from None
+    return data
+
+
+def deck_timestep_si(rundir: Path) -> float:
+    """The ``timestep`` the deck actually sets, read from ``physics.lmp``."""
+    path = rundir / "physics.lmp"
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise RenderError(f"{path}: cannot read the deck ({exc.strerror})") from None
+    match = re.search(r"^timestep\s+(\S+)", text, flags=re.M)
+    if match is None:
+        raise RenderError(f"{path}: no 'timestep' line")
+    try:
+        return float(match[1])
+    except ValueError:
+        raise RenderError(f"{path}: bad timestep {match[1]!r}") from None
+
+
+def check_timestep(rundir: Path, derived: dict) -> None:
+    """Refuse a deck whose time step exceeds the Rayleigh or Hertz bound.
+
+    Raises
+    ------
+    RunError
+        Naming the bound, the fraction found and the largest allowed.
+    """
+    dt = deck_timestep_si(rundir)
+    for name, period, bound in (
+        ("Rayleigh", derived["rayleigh_time_si"], physics.RAYLEIGH_BOUND),
+        ("Hertz", derived["hertz_time_si"], physics.HERTZ_BOUND),
+    ):
+        if dt > bound * period:
+            msg = (
+                f"{rundir / 'physics.lmp'}: timestep {dt:.4g} s is {dt / period:.3f} of the {name}"
+                f" time ({period:.4g} s); allowed: <= {bound} (use --force to run anyway)"
+            )
+            raise RunError(msg)
+
+
+def restart_files(rundir: Path) -> list[tuple[int, Path]]:
+    """Restart files of the run, as (step, path), oldest first."""
+    found = []
+    for path in (rundir / "restart").glob("drum.*.restart"):
+        match = _RESTART.search(path.name)
+        if match:
+            found.append((int(match[1]), path))
+    return sorted(found)
+
+
+def previous_logs(rundir: Path) -> list[Path]:
+    """Logs of earlier attempts and the current one, oldest first."""
+    numbered = []
+    for path in rundir.glob(f"{LOG_NAME}.*"):
+        suffix = path.name.removeprefix(f"{LOG_NAME}.")
+        if suffix.isdigit():
+            numbered.append((int(suffix), path))
+    logs = [path for _, path in sorted(numbered)]
+    current = rundir / LOG_NAME
+    if current.exists():
+        logs.append(current)
+    return logs
+
+
+def merged_rows(logs: list[Path]) -> tuple[list[ThermoRow], list, list[int]]:
+    """Thermo rows of all attempts, with a later attempt replacing what it re-ran.
+
+    Returns
+    -------
+    rows : list of ThermoRow
+        Increasing in step.
+    loops : list of Loop
+        Every finished ``run`` command of every attempt.
+    starts : list of int
+        The first step of each attempt.
+    """
+    rows: list[ThermoRow] = []
+    loops = []
+    starts = []
+    for log in logs:
+        parsed = parse_log(log)
+        if not parsed.rows:
+            continue
+        first = parsed.rows[0].step
+        starts.append(first)
+        rows = [row for row in rows if row.step < first] + parsed.rows
+        loops += parsed.loops
+    return rows, loops, starts
+
+
+def newest_complete_restart(rundir: Path, last_logged_step: int) -> tuple[int, Path] | None:
+    """The newest restart file known to be whole.
+
+    LIGGGHTS writes a step's restart before its thermo line, so a restart
+    at step S is complete once a thermo line at a step >= S was logged.
+    """
+    complete = [(step, path) for step, path in restart_files(rundir) if step <= last_logged_step]
+    return complete[-1] if complete else None
+
+
+def _die_with_parent() -> None:  # pragma: no cover - runs in the child
+    """Have the kernel kill LIGGGHTS if the runner dies, even by SIGKILL."""
+    try:
+        libc = ctypes.CDLL("libc.so.6", use_errno=True)
+        libc.prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except OSError:
+        pass
+    os.setpgrp()
+
+
+def liggghts_command(nprocs: int) -> list[str]:
+    """The command prefix that starts LIGGGHTS on `nprocs` processes, line-buffered."""
+    exe = shutil.which("liggghts")
+    if exe is None:
+        raise RunError("liggghts is not on PATH; install Debian's liggghts package (make install)")
+    stdbuf = shutil.which("stdbuf")
+    prefix = [stdbuf, "-oL"] if stdbuf else []
+    if nprocs == 1:
+        return [*prefix, exe]
+    mpirun = shutil.which("mpirun")
+    if mpirun is None:
+        raise RunError(f"--np {nprocs} needs mpirun, which is not on PATH (apt-get install openmpi-bin)")
+    command = [mpirun, "-np", str(nprocs)]
+    if os.geteuid() == 0:
+        command.append("--allow-run-as-root")
+    if nprocs > (os.cpu_count() or 1):
+        command.append("--oversubscribe")
+    return [*command, *prefix, exe]
+
+
+class Progress:
+    """Percentage done and time left, on one refreshed line or every few percent.
+
+    Parameters
+    ----------
+    label : str
+        The case's name.
+    total : int
+        The last step.
+    stream : file-like
+        Where to write; a terminal gets a refreshed line, anything else
+        (a log file) a line every `every_percent`.
+    """
+
+    def __init__(self, label: str, total: int, stream=sys.stderr, every_percent: float = 5.0):
+        self.label = label
+        self.total = total
+        self.stream = stream
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.every = every_percent
+        self._start_step: int | None = None
+        self._start_time = time.monotonic()
+        self._last_percent = -math.inf
+        self._last_draw = 0.0
+
+    def update(self, step: int) -> None:
+        now = time.monotonic()
+        if self._start_step is None:
+            self._start_step, self._start_time = step, now
+        percent = 100.0 * step / self.total
+        done = step - self._start_step
+        rate = done / (now - self._start_time) if now > self._start_time and done > 0 else 0.0
+        eta = (self.total - step) / rate if rate > 0 else math.nan
+        eta_text = f"{eta:5.0f} s left" if math.isfinite(eta) else "  ... s left"
+        line = f"{self.label}: {percent:5.1f}%  step {step}/{self.total}  {eta_text}"
+        if self.tty:
+            if now - self._last_draw > 0.2 or step >= self.total:
+                self.stream.write("\r" + line)
+                self.stream.flush()
+                self._last_draw = now
+        elif percent - self._last_percent >= self.every or step >= self.total:
+            self.stream.write(line + "\n")
+            self.stream.flush()
+            self._last_percent = percent
+
+    def close(self) -> None:
+        if self.tty:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _stream_run(command: list[str], rundir: Path, total: int, ke_limit: float,
+                progress: Progress, log: Callable[[str], None]) -> tuple[int, LogParser, str | None]:
+    """Run LIGGGHTS, watching its output. Returns (exit code, parsed output, reason it was stopped)."""
+    parser = LogParser()
+    stopped = None
+    process = subprocess.Popen(command, cwd=rundir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True, bufsize=1, errors="replace", preexec_fn=_die_with_parent)
+
+    def forward(signum, _frame):
+        _terminate(process)
+        raise KeyboardInterrupt
+
+    previous = {sig: signal.signal(sig, forward) for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)}
+    try:
+        for line in process.stdout:
+            row = parser.feed(line)
+            if row is not None:
+                progress.update(row.step)
+                if not math.isfinite(row.ke) or row.ke > ke_limit:
+                    stopped = (f"kinetic energy blew up at step {row.step}: {row.ke:.4g} J"
+                               f" > {ke_limit:.4g} J")
+                    _terminate(process)
+                    break
+            elif line.startswith(("ERROR", "WARNING")):
+                log(line.rstrip())
+        process.wait()
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        if process.poll() is None:
+            _terminate(process)
+        progress.close()
+    return process.returncode, parser, stopped
+
+
+def _terminate(process: subprocess.Popen) -> None:
+    try:
+        os.killpg(process.pid, signal.SIGTERM)
+        process.wait(timeout=10)
+    except ProcessLookupError:
+        return
+    except subprocess.TimeoutExpired:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+
+
+def _prune_restarts(rundir: Path) -> None:
+    for _, path in restart_files(rundir)[:-KEEP_RESTARTS]:
+        path.unlink(missing_ok=True)
+
+
+def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh: bool = False,
+             progress_stream=sys.stderr) -> dict:
+    """Run, or resume, the LIGGGHTS case in `rundir` and write ``diagnostics.json``.
+
+    Parameters
+    ----------
+    rundir : path-like
+        A folder made by :func:`dem_cases.deck.render_deck`.
+    nprocs : int
+        MPI processes; the domain is split along the drum's longest axis
+        across the bed.
+    force : bool
+        Run even if the time step exceeds the Rayleigh or Hertz bound (the
+        in-run check then only warns).
+    fresh : bool
+        Start from step 0 even if the folder holds a finished or a
+        resumable run.
+    progress_stream : file-like
+        Where progress and LIGGGHTS warnings go.
+
+    Returns
+    -------
+    dict
+        The diagnostics, as written to ``diagnostics.json``.
+
+    Raises
+    ------
+    RunError
+        On a refused time step, a LIGGGHTS error, lost atoms, a kinetic-energy
+        blow-up, or a run that ended short of its last step.
+    """
+    if nprocs < 1:
+        raise RunError(f"--np {nprocs}: allowed: a positive number of processes")
+    rundir = Path(rundir)
+    data = read_run_folder(rundir)
+    derived = data["derived"]
+    total = derived["steps"]["total"]
+    diagnostics_path = rundir / DIAGNOSTICS_NAME
+    if diagnostics_path.exists() and not fresh:
+        progress_stream.write(f"{rundir.name}: already complete ({diagnostics_path})\n")
+        return json.loads(diagnostics_path.read_text())
+    diagnostics_path.unlink(missing_ok=True)
+    if not force:
+        check_timestep(rundir, derived)
+
+    restart = None
+    if not fresh:
+        rows, _, _ = merged_rows(previous_logs(rundir))
+        restart = newest_complete_restart(rundir, rows[-1].step if rows else -1)
+    current_log = rundir / LOG_NAME
+    if restart is None:
+        for old in previous_logs(rundir):
+            old.unlink()
+        for _, path in restart_files(rundir):
+            path.unlink()
+        deck = ["-in", "in.drum"]
+    else:
+        count = len(previous_logs(rundir))
+        if current_log.exists():
+            current_log.rename(rundir / f"{LOG_NAME}.{count}")
+        deck = ["-in", "in.resume", "-var", "restart_file", str(restart[1].relative_to(rundir))]
+    (rundir / "dumps").mkdir(exist_ok=True)
+    (rundir / "restart").mkdir(exist_ok=True)
+
+    def log(message: str) -> None:
+        progress_stream.write(message + "\n")
+        progress_stream.flush()
+
+    if restart is not None:
+        log(f"{rundir.name}: resuming from step {restart[0]} of {total} ({restart[1].name})")
+    command = [
+        *liggghts_command(nprocs), *deck,
+        "-var", "nprocs", str(nprocs),
+        "-var", "timestep_error", "no" if force else "yes",
+        "-log", LOG_NAME, "-echo", "none",
+    ]
+    mass = derived["particle_mass_si"]
+    ke_limit = BLOWUP_FACTOR * derived["particle_count"] * 0.5 * mass * derived["impact_speed_si"] ** 2
+    started = time.monotonic()
+    returncode, parsed, stopped = _stream_run(command, rundir, total, ke_limit,
+                                              Progress(rundir.name, total, progress_stream), log)
+    wall_time = time.monotonic() - started
+    if stopped is not None:
+        raise RunError(f"{rundir}: {stopped}")
+    if parsed.errors or returncode != 0:
+        line = parsed.errors[0] if parsed.errors else f"liggghts exited with status {returncode}"
+        raise RunError(f"{rundir}: LIGGGHTS failed: {line}")
+    rows, loops, starts = merged_rows(previous_logs(rundir))
+    if not rows or rows[-1].step != total:
+        reached = rows[-1].step if rows else 0
+        raise RunError(f"{rundir}: the run stopped at step {reached} of {total}")
+    _prune_restarts(rundir)
+    diagnostics = compute_diagnostics(data, rows, loops, resumed_from=starts[1:],
+                                      wall_time_s=wall_time, nprocs=nprocs)
+    write_json(diagnostics_path, diagnostics)
+    return diagnostics
