@@ -1,0 +1,33 @@
+"""The Bonamy-Mills continuum model of granular surface flows, and its fits.
+
+Bonamy & Mills, "Diphasic non-local model for granular surface flows", EPL
+(2003). Equations live in :mod:`model.equations`, one function per equation;
+fits of measured profiles in :mod:`model.fitting`, with the model-free regime
+fits of :mod:`model.regimes`; the command line in :mod:`model.cli`.
+
+Everything is dimensionless as in the paper: lengths in grain diameters d,
+times in sqrt(d/g), velocities in sqrt(g d), rotation rates in sqrt(g/d) and
+angles in radians. Depth z is 0 at the free surface and negative into the bed.
+"""
+
+from model.equations import (
+    flow_angle,
+    flowing_layer_thickness,
+    shear_rate,
+    velocity_profile,
+    viscous_stress_profile,
+    volume_fraction_profile,
+)
+from model.errors import FitError, ModelError, ParameterError
+
+__all__ = [
+    "FitError",
+    "ModelError",
+    "ParameterError",
+    "flow_angle",
+    "flowing_layer_thickness",
+    "shear_rate",
+    "velocity_profile",
+    "viscous_stress_profile",
+    "volume_fraction_profile",
+]
