@@ -76,8 +76,12 @@ def _prime_at_least(n: int) -> int:
 
 
 def liggghts_seeds(seed: int) -> tuple[int, int, int]:
-    """Three distinct primes above 10000 from the scene seed, as LIGGGHTS' insertion requires."""
-    first = _prime_at_least(10_007 + 3 * (seed % 10_000_000))
+    """Three distinct primes above 10000 from the scene seed, as LIGGGHTS' insertion requires.
+
+    The seed is scattered over [10^4, 10^9] by a multiplicative hash, so that
+    nearby seeds do not land in the same gap between primes.
+    """
+    first = _prime_at_least(10_007 + (seed * 2_654_435_761) % 999_000_000)
     second = _prime_at_least(first + 1)
     return first, second, _prime_at_least(second + 1)
 

@@ -89,7 +89,7 @@ def hertz_time_si(*, radius_m: float, density_kg_m3: float, youngs_modulus_pa: f
     --------
     >>> round(hertz_time_si(radius_m=1.5e-3, density_kg_m3=7800, youngs_modulus_pa=5e6,
     ...                     poisson_ratio=0.3, impact_speed_m_s=1.0), 6)
-    0.000634
+    0.000637
     """
     mass = density_kg_m3 * (4.0 / 3.0) * math.pi * radius_m**3
     m_eff = mass / 2.0

@@ -1,0 +1,27 @@
+"""Scene fixtures: the bundled smoke scene as data, and a way to write variants."""
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+from dem_cases.spec import builtin_scene
+
+
+@pytest.fixture
+def smoke_data() -> dict:
+    """The smoke scene as plain data, fresh for each test."""
+    return copy.deepcopy(yaml.safe_load(builtin_scene("smoke").read_text().replace("5.0e6", "5.0e+6")))
+
+
+@pytest.fixture
+def write_scene(tmp_path):
+    """Write plain data (or raw text) as a scene file and return its path."""
+
+    def write(data, name: str = "scene.yaml") -> Path:
+        path = tmp_path / name
+        path.write_text(data if isinstance(data, str) else yaml.safe_dump(data))
+        return path
+
+    return write

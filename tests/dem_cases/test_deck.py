@@ -1,0 +1,135 @@
+"""Rendered decks: golden files, and only the physics a scene asks for.
+
+To accept an intended change to the decks, regenerate the golden files with
+``DRUMFLOW_UPDATE_GOLDEN=1 pytest tests/dem_cases/test_deck.py`` and review
+their diff like code.
+"""
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+
+from dem_cases.deck import DUMP_COLUMNS, render_deck
+from dem_cases.errors import SceneError
+from dem_cases.spec import parse_scene
+
+GOLDEN = Path(__file__).parent.parent / "data" / "dem_cases" / "golden"
+DECK_FILES = ("in.drum", "in.resume", "physics.lmp", "rotate.lmp")
+
+
+def variant(smoke_data: dict, name: str) -> dict:
+    """The smoke scene with the end walls or contact model of `name`."""
+    if name == "frictionless":
+        smoke_data["drum"]["end_walls"] = "frictionless"
+        del smoke_data["friction"]["particle_end_wall"]
+    elif name == "periodic":
+        smoke_data["drum"]["end_walls"] = "periodic"
+        del smoke_data["friction"]["particle_end_wall"]
+    elif name == "rolling":
+        smoke_data["friction"]["rolling"] = 0.05
+    return smoke_data
+
+
+VARIANTS = ["rotating", "frictionless", "periodic", "rolling"]
+
+
+@pytest.fixture(params=VARIANTS)
+def rendered(request, smoke_data, tmp_path):
+    scene = parse_scene(variant(smoke_data, request.param))
+    render_deck(scene, tmp_path / request.param)
+    return request.param, tmp_path / request.param
+
+
+def test_decks_match_golden_files(rendered):
+    name, rundir = rendered
+    files = list(DECK_FILES) + sorted(str(p.relative_to(rundir)) for p in rundir.glob("meshes/*.stl"))
+    for filename in files:
+        golden = GOLDEN / name / filename
+        text = (rundir / filename).read_text()
+        if os.environ.get("DRUMFLOW_UPDATE_GOLDEN"):
+            golden.parent.mkdir(parents=True, exist_ok=True)
+            golden.write_text(text)
+        assert golden.exists(), f"no golden file {golden}; regenerate with DRUMFLOW_UPDATE_GOLDEN=1"
+        assert text == golden.read_text(), f"{filename} of {name} differs from {golden}"
+    expected = {p.name for p in (GOLDEN / name).rglob("*") if p.is_file()}
+    assert expected == {Path(f).name for f in files}
+
+
+def deck_text(rundir: Path) -> str:
+    return "\n".join((rundir / f).read_text() for f in DECK_FILES)
+
+
+def test_only_requested_physics(rendered):
+    name, rundir = rendered
+    text = deck_text(rundir)
+    assert ("rolling_friction" in text) == (name == "rolling")
+    assert ("coefficientRollingFriction" in text) == (name == "rolling")
+    assert ("end_lo" in text) == (name != "periodic")
+    assert ("mesh/surface" in text) == (name in ("rotating", "rolling"))
+    assert ("surface_ang_vel" in text) == (name in ("rotating", "rolling"))
+    assert ("boundary f f p" in text) == (name == "periodic")
+    assert (rundir / "meshes").exists() == (name in ("rotating", "rolling"))
+
+
+def test_dumps_hold_only_the_columns_postproc_reads(rendered):
+    _, rundir = rendered
+    dump_lines = [line for line in deck_text(rundir).splitlines() if line.startswith("dump ")]
+    assert len(dump_lines) == 1
+    assert dump_lines[0].split()[6:] == list(DUMP_COLUMNS)
+
+
+def test_scene_json_holds_resolved_scene_and_derived_values(rendered, smoke_data):
+    name, rundir = rendered
+    data = json.loads((rundir / "scene.json").read_text())
+    assert data["scene"]["drum"]["end_walls"] == ("rotating" if name == "rolling" else name)
+    derived = data["derived"]
+    for key in ("rayleigh_time_si", "hertz_time_si", "particle_count", "steps", "liggghts_version",
+                "timestep_si", "dump_every_steps", "omega_si", "drum_radius_si"):
+        assert key in derived
+    steps = derived["steps"]
+    assert steps["total"] == steps["fill"] + steps["transient"] + steps["average"]
+    for phase in ("fill", "transient", "average"):
+        assert steps[phase] % derived["dump_every_steps"] == 0
+    assert derived["timestep_si"] == pytest.approx(0.06 * derived["rayleigh_time_si"], rel=1e-12)
+
+
+def test_revolutions_convert_with_the_drum_rate(smoke_data, tmp_path):
+    smoke_data["phases"]["average"] = {"revolutions": 1.0}
+    scene = parse_scene(smoke_data)
+    render_deck(scene, tmp_path)
+    derived = json.loads((tmp_path / "scene.json").read_text())["derived"]
+    period = 2 * 3.141592653589793 / derived["omega_si"]
+    got = derived["steps"]["average"] * derived["timestep_si"]
+    assert period <= got < period + derived["dump_every_steps"] * derived["timestep_si"]
+
+
+def test_seed_changes_only_the_insertion_seeds(smoke_data, tmp_path):
+    first = parse_scene(smoke_data)
+    smoke_data["seed"] = 2
+    second = parse_scene(smoke_data)
+    render_deck(first, tmp_path / "a")
+    render_deck(second, tmp_path / "b")
+    a = (tmp_path / "a" / "in.drum").read_text().splitlines()
+    b = (tmp_path / "b" / "in.drum").read_text().splitlines()
+    differing = [x for x, y in zip(a, b, strict=True) if x != y]
+    assert len(differing) == 3 and all("seed" in line or "sphere" in line or "discrete" in line for line in differing)
+
+
+def test_fill_phase_too_short_is_refused_before_writing(smoke_data, tmp_path):
+    smoke_data["phases"]["fill"] = {"seconds": 0.05}
+    scene = parse_scene(smoke_data)
+    with pytest.raises(SceneError, match=r"phases.fill lasts .* too short .* allowed: >= "):
+        render_deck(scene, tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+def test_rendering_again_clears_the_old_run(smoke_data, tmp_path):
+    scene = parse_scene(smoke_data)
+    render_deck(scene, tmp_path)
+    (tmp_path / "dumps").mkdir()
+    (tmp_path / "dumps" / "drum.0000000001.lammpsdump").write_text("old")
+    (tmp_path / "log.liggghts").write_text("old")
+    render_deck(scene, tmp_path)
+    assert not (tmp_path / "dumps").exists() and not (tmp_path / "log.liggghts").exists()

@@ -1,0 +1,89 @@
+"""Contact times and drum geometry against hand-worked values and limits."""
+
+import math
+
+import pytest
+from numpy.testing import assert_allclose
+
+from dem_cases import physics
+from dem_cases.spec import builtin_scene, load_scene
+
+STEEL_LIKE = dict(radius_m=1.5e-3, density_kg_m3=7800.0, youngs_modulus_pa=5.0e6, poisson_ratio=0.3)
+
+
+def test_rayleigh_time_hand_worked():
+    # G = 5e6 / 2.6 = 1.92308e6 Pa; sqrt(7800 / G) = 0.0636867 s/m;
+    # pi * 1.5e-3 * 0.0636867 = 3.00117e-4; / (0.1631 * 0.3 + 0.8766 = 0.92553) = 3.24265e-4 s
+    assert_allclose(physics.rayleigh_time_si(**STEEL_LIKE), 3.24265e-4, rtol=1e-5)
+
+
+def test_hertz_time_hand_worked():
+    # m = 7800 * 4/3 pi (1.5e-3)^3 = 1.102699e-4 kg, m* = 5.513495e-5 kg, r* = 7.5e-4 m,
+    # E* = 5e6 / (2 * 0.91) = 2.747253e6 Pa; m*^2 / (r* E*^2 v) = 5.370262e-19 at v = 1 m/s;
+    # its fifth root is 2.218192e-4, times 2.87 gives 6.36621e-4 s
+    assert_allclose(physics.hertz_time_si(**STEEL_LIKE, impact_speed_m_s=1.0), 6.36621e-4, rtol=1e-5)
+
+
+def test_hertz_time_scales_as_speed_to_minus_one_fifth():
+    slow = physics.hertz_time_si(**STEEL_LIKE, impact_speed_m_s=0.1)
+    fast = physics.hertz_time_si(**STEEL_LIKE, impact_speed_m_s=10.0)
+    assert_allclose(slow / fast, 100.0**0.2, rtol=1e-12)
+
+
+def test_rayleigh_time_scales_with_radius_and_inverse_sqrt_modulus():
+    base = physics.rayleigh_time_si(**STEEL_LIKE)
+    bigger = physics.rayleigh_time_si(**{**STEEL_LIKE, "radius_m": 3e-3})
+    stiffer = physics.rayleigh_time_si(**{**STEEL_LIKE, "youngs_modulus_pa": 4 * 5.0e6})
+    assert_allclose([bigger / base, stiffer / base], [2.0, 0.5], rtol=1e-12)
+
+
+def test_impact_speed_is_a_fall_across_the_drum():
+    scene = load_scene(builtin_scene("smoke"))
+    # H = 10 d of 3 mm: a fall of 2H = 0.06 m from rest reaches sqrt(2 g 0.06) m/s
+    assert_allclose(physics.impact_speed_si(scene), math.sqrt(2 * 9.81 * 0.06), rtol=1e-12)
+
+
+def test_contact_times_of_smoke_scene():
+    scene = load_scene(builtin_scene("smoke"))
+    times = physics.contact_times(scene)
+    assert_allclose(times.timestep_si, 0.06 * 3.24265e-4, rtol=1e-5)
+    assert times.timestep_si < physics.HERTZ_BOUND * times.hertz_time_si
+
+
+@pytest.mark.parametrize(("half_angle", "fill"), [(math.pi / 2, 0.5), (math.pi, 1.0), (0.0, 0.0)])
+def test_segment_fill_limits(half_angle, fill):
+    assert_allclose(physics.segment_fill(half_angle), fill, atol=1e-15)
+
+
+def test_half_disc_centroid():
+    # The centroid of a half disc lies 4 / (3 pi) radii from the centre.
+    assert_allclose(physics.segment_centroid_distance(math.pi / 2), 4 / (3 * math.pi), rtol=1e-14)
+
+
+@pytest.mark.parametrize("fill", [0.05, 0.3, 0.5, 0.75, 0.95])
+def test_segment_half_angle_inverts_segment_fill(fill):
+    assert_allclose(physics.segment_fill(physics.segment_half_angle(fill)), fill, rtol=1e-12)
+
+
+@pytest.mark.parametrize("fill", [0.1, 0.35, 0.5, 0.8])
+@pytest.mark.parametrize("radius", [10.0, 75.0])
+def test_fill_from_centroid_of_a_level_bed(fill, radius):
+    # Grain centres fill the segment of the disc of radius H - 1/2 whose chord
+    # lies half a diameter below the free surface of the requested fill.
+    surface = radius * math.cos(physics.segment_half_angle(fill))  # distance to the bed side
+    rho = radius - 0.5
+    alpha = math.acos((surface + 0.5) / rho)
+    distance = physics.segment_centroid_distance(alpha) * rho
+    assert_allclose(physics.fill_from_centroid(distance, drum_radius=radius), fill, rtol=1e-9)
+
+
+def test_fill_from_centroid_refuses_a_centroid_outside_the_drum():
+    with pytest.raises(ValueError, match="distance=12.0 must lie strictly inside"):
+        physics.fill_from_centroid(12.0, drum_radius=10.0)
+
+
+def test_particle_count_of_default_scene():
+    scene = load_scene(builtin_scene("default"))
+    # nu W (f pi H^2 - delta 2 alpha H) / (pi / 6) with alpha = pi/2 for a half fill
+    expected = 0.517 * 2.33 * (0.5 * math.pi * 400 - 0.215 * math.pi * 20) * 6 / math.pi
+    assert physics.particle_count(scene) == round(expected)

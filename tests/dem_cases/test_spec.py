@@ -1,0 +1,151 @@
+"""Scene validation: every bad input gives one line naming the field, exit 2, nothing written."""
+
+import subprocess
+import sys
+
+import pytest
+
+from dem_cases.errors import SceneError
+from dem_cases.spec import builtin_scene, load_scene, parse_scene
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "dem_cases", *map(str, args)],
+                          capture_output=True, text=True, check=False)
+
+
+@pytest.mark.parametrize("name", ["smoke", "default"])
+def test_bundled_scenes_validate(name):
+    scene = load_scene(builtin_scene(name))
+    assert scene.drum.end_walls == "rotating"
+    assert 0 < scene.drum.fill_fraction < 1
+
+
+def test_scientific_notation_without_sign_is_a_number(write_scene, smoke_data):
+    text = builtin_scene("smoke").read_text()
+    assert "5.0e6" in text  # the form PyYAML 1.1 would read as a string
+    assert load_scene(write_scene(text)).grains.youngs_modulus_pa == 5.0e6
+
+
+def _set(data, dotted, value):
+    *parents, last = dotted.split(".")
+    node = data
+    for key in parents:
+        node = node[key]
+    if value is _DELETE:
+        del node[last]
+    else:
+        node[last] = value
+
+
+_DELETE = object()
+
+BAD_VALUES = [
+    # (field, value, words the message must contain)
+    ("drum.radius", 0.0, ["drum.radius=0.0", "greater than 0"]),
+    ("drum.radius", -3.0, ["drum.radius=-3.0", "greater than 0"]),
+    ("drum.fill_fraction", 1.0, ["drum.fill_fraction=1.0", "less than 1"]),
+    ("drum.fill_fraction", 0.0, ["drum.fill_fraction=0.0", "greater than 0"]),
+    ("drum.omega", "fast", ["drum.omega='fast'", "valid number"]),
+    ("drum.end_walls", "glued", ["drum.end_walls='glued'", "rotating", "periodic"]),
+    ("friction.particle_particle", -0.1, ["friction.particle_particle=-0.1", "greater than or equal to 0"]),
+    ("friction.particle_drum", True, ["friction.particle_drum=True", "valid number"]),
+    ("numerics.timestep_fraction", 0.5, ["numerics.timestep_fraction=0.5", "less than or equal to 0.2"]),
+    ("numerics.dump_interval", {"seconds": 0.1, "revolutions": 1}, ["numerics.dump_interval", "exactly one"]),
+    ("phases.fill", {"minutes": 2}, ["phases.fill.minutes", "unknown key", "seconds, revolutions"]),
+    ("seed", 1.5, ["seed=1.5", "valid integer"]),
+    ("drum.radiuss", 3.0, ["drum.radiuss", "unknown key", "radius"]),
+    ("drum.radius", _DELETE, ["drum.radius", "missing"]),
+    ("friction.particle_end_wall", _DELETE, ["friction.particle_end_wall", "required"]),
+]
+
+
+@pytest.mark.parametrize(("field", "value", "words"), BAD_VALUES, ids=[b[0] + "-" + repr(b[1])[:12] for b in BAD_VALUES])
+def test_bad_field_names_field_value_and_allowed(smoke_data, field, value, words):
+    _set(smoke_data, field, value)
+    with pytest.raises(SceneError) as info:
+        parse_scene(smoke_data, source="s.yaml")
+    message = str(info.value)
+    assert "\n" not in message
+    for word in words:
+        assert word in message, message
+
+
+def test_time_step_above_hertz_bound_is_refused(smoke_data):
+    # t_H / t_R grows as E^(1/10): soft grains make the Hertz bound the tighter one.
+    smoke_data["grains"]["youngs_modulus_pa"] = 1.0e5
+    smoke_data["numerics"]["timestep_fraction"] = 0.2
+    with pytest.raises(SceneError, match=r"numerics.timestep_fraction=0.2 .*Hertz.*allowed: <="):
+        parse_scene(smoke_data)
+
+
+def test_periodic_end_walls_take_no_end_wall_friction(smoke_data):
+    smoke_data["drum"]["end_walls"] = "periodic"
+    with pytest.raises(SceneError, match="friction.particle_end_wall=0.3 has no wall"):
+        parse_scene(smoke_data)
+    del smoke_data["friction"]["particle_end_wall"]
+    assert parse_scene(smoke_data).friction.particle_end_wall is None
+
+
+def test_not_a_mapping():
+    with pytest.raises(SceneError, match="must be a mapping"):
+        parse_scene([1, 2, 3], source="list.yaml")
+
+
+RAW_BAD = [
+    ("drum: {radius: [1, 2\n", ["YAML syntax error", ":"]),
+    ("drum:\n  radius: 1\n  radius: 2\n", ["duplicate key 'radius'"]),
+    ("", ["must be a mapping"]),
+]
+
+
+@pytest.mark.parametrize(("text", "words"), RAW_BAD, ids=["syntax", "duplicate", "empty"])
+def test_unreadable_files(write_scene, text, words):
+    path = write_scene(text)
+    with pytest.raises(SceneError) as info:
+        load_scene(path)
+    message = str(info.value)
+    assert message.startswith(str(path))
+    for word in words:
+        assert word in message
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(SceneError, match="cannot read scene file"):
+        load_scene(tmp_path / "nope.yaml")
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [("drum.radius", -1.0), ("numerics.timestep_fraction", 0.9), ("drum.thickness", "wide")],
+)
+def test_cli_render_bad_scene_exits_2_and_writes_nothing(smoke_data, write_scene, tmp_path, field, value):
+    _set(smoke_data, field, value)
+    out = tmp_path / "run"
+    result = run_cli("render", write_scene(smoke_data), "-o", out)
+    assert result.returncode == 2
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and field in lines[0], result.stderr
+    assert "Traceback" not in result.stderr
+    assert not out.exists()
+
+
+def test_cli_yaml_syntax_error_exits_2(write_scene, tmp_path):
+    result = run_cli("render", write_scene("drum: [\n"), "-o", tmp_path / "run")
+    assert result.returncode == 2
+    assert "YAML syntax error" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("args", [["run"], ["render", "x.yaml"], ["run", "somewhere", "--np", "0"], ["frobnicate"]])
+def test_cli_bad_flags_exit_2_with_one_line(args):
+    result = run_cli(*args)
+    assert result.returncode == 2
+    assert len(result.stderr.strip().splitlines()) == 1, result.stderr
+    assert "see --help" in result.stderr
+
+
+def test_cli_check_prints_summary():
+    result = run_cli("check", builtin_scene("smoke"))
+    assert result.returncode == 0
+    assert "valid scene" in result.stdout and "particle_count" in result.stdout
