@@ -247,38 +247,53 @@ class Progress:
             self.stream.flush()
 
 
-def _stream_run(command: list[str], rundir: Path, total: int, ke_limit: float,
-                progress: Progress, log: Callable[[str], None]) -> tuple[int, LogParser, str | None]:
-    """Run LIGGGHTS, watching its output. Returns (exit code, parsed output, reason it was stopped)."""
+def _stream_run(command: list[str], rundir: Path, ke_limit: float, progress: Progress,
+                log: Callable[[str], None]) -> tuple[int, LogParser, str | None]:
+    """Run LIGGGHTS, watching its output.
+
+    Returns the exit code, the parsed output, and why the runner stopped the
+    run early (a kinetic-energy blow-up or lost grains), if it did. Each
+    distinct warning is passed to `log` once; errors are left to the caller's
+    message.
+    """
     parser = LogParser()
     stopped = None
-    process = subprocess.Popen(command, cwd=rundir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                               text=True, bufsize=1, errors="replace", preexec_fn=_die_with_parent)
+    most_atoms = 0
+    warned = set()
+    with subprocess.Popen(command, cwd=rundir, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          text=True, bufsize=1, errors="replace", preexec_fn=_die_with_parent) as process:
 
-    def forward(signum, _frame):
-        _terminate(process)
-        raise KeyboardInterrupt
-
-    previous = {sig: signal.signal(sig, forward) for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)}
-    try:
-        for line in process.stdout:
-            row = parser.feed(line)
-            if row is not None:
-                progress.update(row.step)
-                if not math.isfinite(row.ke) or row.ke > ke_limit:
-                    stopped = (f"kinetic energy blew up at step {row.step}: {row.ke:.4g} J"
-                               f" > {ke_limit:.4g} J")
-                    _terminate(process)
-                    break
-            elif line.startswith(("ERROR", "WARNING")):
-                log(line.rstrip())
-        process.wait()
-    finally:
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-        if process.poll() is None:
+        def forward(signum, _frame):
             _terminate(process)
-        progress.close()
+            raise KeyboardInterrupt
+
+        previous = {sig: signal.signal(sig, forward) for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)}
+        try:
+            for line in process.stdout:
+                row = parser.feed(line)
+                if row is not None:
+                    progress.update(row.step)
+                    most_atoms = max(most_atoms, row.atoms)
+                    if row.atoms < most_atoms:
+                        stopped = f"lost grains at step {row.step}: {row.atoms} of {most_atoms} left"
+                    elif not math.isfinite(row.ke) or row.ke > ke_limit:
+                        stopped = (f"kinetic energy blew up at step {row.step}: {row.ke:.4g} J"
+                                   f" > {ke_limit:.4g} J")
+                    if stopped:
+                        _terminate(process)
+                        break
+                elif line.startswith("WARNING"):  # errors go into the RunError message
+                    key = re.sub(r"[-+]?\d[\d.e+-]*", "#", line.strip())
+                    if key not in warned:
+                        warned.add(key)
+                        log(line.rstrip())
+            process.wait()
+        finally:
+            for sig, handler in previous.items():
+                signal.signal(sig, handler)
+            if process.poll() is None:
+                _terminate(process)
+            progress.close()
     return process.returncode, parser, stopped
 
 
@@ -368,18 +383,11 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
 
     if restart is not None:
         log(f"{rundir.name}: resuming from step {restart[0]} of {total} ({restart[1].name})")
-    command = [
-        *liggghts_command(nprocs), *deck,
-        "-var", "nprocs", str(nprocs),
-        "-var", "timestep_error", "no" if force else "yes",
-        "-log", LOG_NAME, "-echo", "none",
-    ]
-    mass = derived["particle_mass_si"]
-    ke_limit = BLOWUP_FACTOR * derived["particle_count"] * 0.5 * mass * derived["impact_speed_si"] ** 2
-    started = time.monotonic()
-    returncode, parsed, stopped = _stream_run(command, rundir, total, ke_limit,
-                                              Progress(rundir.name, total, progress_stream), log)
-    wall_time = time.monotonic() - started
+    if restart is not None and restart[0] >= total:
+        returncode, parsed, stopped, wall_time = 0, LogParser(), None, 0.0  # every step was done
+    else:
+        returncode, parsed, stopped, wall_time = _attempt(rundir, deck, nprocs, force, derived,
+                                                          progress_stream, log)
     if stopped is not None:
         raise RunError(f"{rundir}: {stopped}")
     if parsed.errors or returncode != 0:
@@ -389,8 +397,33 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
     if not rows or rows[-1].step != total:
         reached = rows[-1].step if rows else 0
         raise RunError(f"{rundir}: the run stopped at step {reached} of {total}")
+    expected = derived["particle_count"]
+    short = [row for row in rows if row.step >= derived["steps"]["fill"] and row.atoms != expected]
+    if short:
+        raise RunError(
+            f"{rundir}: {short[0].atoms} of {expected} grains in the drum at step {short[0].step};"
+            " the fill phase ended before every batch was inserted, or grains were lost"
+        )
     _prune_restarts(rundir)
     diagnostics = compute_diagnostics(data, rows, loops, resumed_from=starts[1:],
                                       wall_time_s=wall_time, nprocs=nprocs)
     write_json(diagnostics_path, diagnostics)
     return diagnostics
+
+
+def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: dict,
+             progress_stream, log: Callable[[str], None]) -> tuple[int, LogParser, str | None, float]:
+    """One LIGGGHTS attempt: (exit code, parsed output, why it was stopped, wall time in s)."""
+    total = derived["steps"]["total"]
+    command = [
+        *liggghts_command(nprocs), *deck,
+        "-var", "nprocs", str(nprocs),
+        "-var", "timestep_error", "no" if force else "yes",
+        "-log", LOG_NAME, "-echo", "none",
+    ]
+    mass = derived["particle_mass_si"]
+    ke_limit = BLOWUP_FACTOR * derived["particle_count"] * 0.5 * mass * derived["impact_speed_si"] ** 2
+    started = time.monotonic()
+    returncode, parsed, stopped = _stream_run(command, rundir, ke_limit,
+                                              Progress(rundir.name, total, progress_stream), log)
+    return returncode, parsed, stopped, time.monotonic() - started

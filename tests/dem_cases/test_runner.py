@@ -1,0 +1,130 @@
+"""The runner's bookkeeping, without LIGGGHTS: logs, restarts, progress, time-step checks."""
+
+import io
+import json
+import subprocess
+import sys
+
+import pytest
+
+from dem_cases.deck import render_deck
+from dem_cases.errors import RenderError, RunError
+from dem_cases.logs import LogParser
+from dem_cases.runner import (
+    Progress,
+    check_timestep,
+    merged_rows,
+    newest_complete_restart,
+    read_run_folder,
+)
+from dem_cases.spec import builtin_scene, load_scene
+
+LOG = """\
+LIGGGHTS (Version LIGGGHTS-PUBLIC 3.8.0, compiled 2022-01-26)
+    Step    Atoms         KinEng          bed_x          bed_y       wall_sli
+       0        0              0              0              0              0
+insertion: proc 0 at 50 %
+INFO: Particle insertion fill: inserted 96 particle templates
+WARNING: Particle insertion: Less insertions than requested (./src/fix_insert.cpp:814)
+     450       96   0.0018680849   0.0007877689  -0.0052031384     -7.2942362
+     900       96   0.0010000000   0.0007000000  -0.0050000000      0.5
+Loop time of 2.5 on 1 procs for 900 steps with 96 atoms, finish time Sun Dec 13 01:50:59 2026
+    Step    Atoms         KinEng          bed_x          bed_y       wall_sli
+     900       96   0.0010000000   0.0007000000  -0.0050000000      0.5
+    1350       96   0.0020000000   0.0008000000  -0.0040000000      0.9
+ERROR: Lost atoms: original 96 current 95 (./src/thermo.cpp:398)
+"""
+
+
+def test_log_parser_reads_rows_loops_warnings_and_errors():
+    parser = LogParser()
+    for line in LOG.splitlines(keepends=True):
+        parser.feed(line)
+    assert [row.step for row in parser.rows] == [0, 450, 900, 900, 1350]
+    assert parser.rows[1].atoms == 96 and parser.rows[1].wall_slip == pytest.approx(-7.2942362)
+    assert len(parser.loops) == 1 and parser.loops[0].steps == 900 and parser.loops[0].seconds == 2.5
+    assert parser.warnings == ["WARNING: Particle insertion: Less insertions than requested (./src/fix_insert.cpp:814)"]
+    assert parser.errors == ["ERROR: Lost atoms: original 96 current 95 (./src/thermo.cpp:398)"]
+
+
+def test_a_later_attempt_replaces_the_steps_it_reran(tmp_path):
+    first = tmp_path / "log.liggghts.1"
+    second = tmp_path / "log.liggghts"
+    header = "Step Atoms KinEng bed_x bed_y wall_slip\n"
+    first.write_text(header + "".join(f"{s} 10 1.0 0.1 -0.1 0.9\n" for s in (0, 100, 200, 300)))
+    second.write_text(header + "".join(f"{s} 10 2.0 0.1 -0.1 0.9\n" for s in (200, 300, 400)))
+    rows, loops, starts = merged_rows([first, second])
+    assert [row.step for row in rows] == [0, 100, 200, 300, 400]
+    assert [row.ke for row in rows] == [1.0, 1.0, 2.0, 2.0, 2.0]
+    assert starts == [0, 200] and loops == []
+
+
+def test_restart_written_after_the_last_logged_step_is_not_trusted(tmp_path):
+    (tmp_path / "restart").mkdir()
+    for step in (100, 200, 300):
+        (tmp_path / "restart" / f"drum.{step}.restart").write_bytes(b"x")
+    step, path = newest_complete_restart(tmp_path, last_logged_step=250)
+    assert step == 200 and path.name == "drum.200.restart"
+    assert newest_complete_restart(tmp_path, last_logged_step=50) is None
+
+
+def test_progress_in_a_log_prints_a_line_every_few_percent():
+    stream = io.StringIO()
+    progress = Progress("case", 1000, stream, every_percent=25.0)
+    for step in range(0, 1001, 50):
+        progress.update(step)
+    lines = stream.getvalue().splitlines()
+    assert [line.split()[1] for line in lines] == ["0.0%", "25.0%", "50.0%", "75.0%", "100.0%"]
+    assert all("s left" in line for line in lines)
+
+
+@pytest.fixture
+def smoke_rundir(tmp_path):
+    render_deck(load_scene(builtin_scene("smoke")), tmp_path)
+    return tmp_path
+
+
+def _set_timestep(rundir, factor):
+    physics = rundir / "physics.lmp"
+    derived = read_run_folder(rundir)["derived"]
+    new = factor * derived["rayleigh_time_si"]
+    lines = [f"timestep {new!r}" if line.startswith("timestep") else line
+             for line in physics.read_text().splitlines()]
+    physics.write_text("\n".join(lines) + "\n")
+
+
+def test_timestep_above_rayleigh_bound_is_refused(smoke_rundir):
+    _set_timestep(smoke_rundir, 0.3)
+    with pytest.raises(RunError, match=r"0.300 of the Rayleigh time .* allowed: <= 0.2 \(use --force"):
+        check_timestep(smoke_rundir, read_run_folder(smoke_rundir)["derived"])
+
+
+def test_rendered_timestep_passes_the_check(smoke_rundir):
+    check_timestep(smoke_rundir, read_run_folder(smoke_rundir)["derived"])
+
+
+def test_cli_run_refuses_large_timestep_with_exit_2(smoke_rundir):
+    _set_timestep(smoke_rundir, 0.5)
+    result = subprocess.run([sys.executable, "-m", "dem_cases", "run", str(smoke_rundir)],
+                            capture_output=True, text=True, check=False)
+    assert result.returncode == 2
+    assert "Rayleigh" in result.stderr and len(result.stderr.strip().splitlines()) == 1
+    assert not (smoke_rundir / "diagnostics.json").exists() and not (smoke_rundir / "dumps").exists()
+
+
+def test_run_folder_without_scene_json(tmp_path):
+    with pytest.raises(RenderError, match="scene.json: not found; render the case first"):
+        read_run_folder(tmp_path)
+    (tmp_path / "scene.json").write_text("{not json")
+    with pytest.raises(RenderError, match="not a drumflow scene.json"):
+        read_run_folder(tmp_path)
+
+
+def test_finished_run_is_not_rerun(smoke_rundir):
+    from dem_cases.runner import run_case
+
+    diagnostics = {"steps_done": 1, "atoms": 1}
+    (smoke_rundir / "diagnostics.json").write_text(json.dumps(diagnostics))
+    stream = io.StringIO()
+    assert run_case(smoke_rundir, progress_stream=stream) == diagnostics
+    assert "already complete" in stream.getvalue()

@@ -1,0 +1,149 @@
+"""Real LIGGGHTS runs of the smoke drum: physics checks, kill and resume, loud failures.
+
+The module renders ``smoke.yaml``, starts a run, kills it halfway with
+SIGKILL, and resumes it on two MPI processes; the tests then check the
+finished run. The failure tests each run LIGGGHTS for a few steps.
+"""
+
+import io
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from dem_cases import runner
+from dem_cases.deck import render_deck
+from dem_cases.errors import RunError
+from dem_cases.logs import parse_log
+from dem_cases.runner import read_run_folder, restart_files, run_case
+from dem_cases.spec import builtin_scene, load_scene
+
+pytestmark = pytest.mark.dem
+
+
+def _logged_step(rundir: Path) -> int:
+    log = rundir / "log.liggghts"
+    if not log.exists():
+        return -1
+    rows = parse_log(log).rows
+    return rows[-1].step if rows else -1
+
+
+@pytest.fixture(scope="module")
+def killed_and_resumed(tmp_path_factory):
+    rundir = tmp_path_factory.mktemp("smoke")
+    render_deck(load_scene(builtin_scene("smoke")), rundir)
+    derived = read_run_folder(rundir)["derived"]
+    total, fill = derived["steps"]["total"], derived["steps"]["fill"]
+    process = subprocess.Popen([sys.executable, "-m", "dem_cases", "run", str(rundir)],
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.monotonic() + 120
+    try:
+        while _logged_step(rundir) < total // 2 or not [s for s, _ in restart_files(rundir) if s > fill]:
+            assert process.poll() is None, "the run ended before it could be killed"
+            assert time.monotonic() < deadline, "the run did not reach half way in 120 s"
+            time.sleep(0.1)
+    finally:
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    killed_at = _logged_step(rundir)
+    assert not (rundir / "diagnostics.json").exists()
+    stream = io.StringIO()
+    diagnostics = run_case(rundir, nprocs=2, progress_stream=stream)
+    return rundir, derived, diagnostics, killed_at, stream.getvalue()
+
+
+def test_resumed_run_finishes_every_step(killed_and_resumed):
+    rundir, derived, diagnostics, killed_at, output = killed_and_resumed
+    total = derived["steps"]["total"]
+    assert diagnostics["steps_done"] == total == diagnostics["steps_total"]
+    [resumed] = diagnostics["resumed_from"]
+    assert derived["steps"]["fill"] < resumed <= killed_at < total
+    assert f"resuming from step {resumed}" in output
+    assert diagnostics["nprocs"] == 2
+    assert json.loads((rundir / "diagnostics.json").read_text())["steps_done"] == total
+
+
+def test_every_frame_holds_every_grain(killed_and_resumed):
+    rundir, derived, diagnostics, *_ = killed_and_resumed
+    frames = sorted((rundir / "dumps").glob("drum.*.lammpsdump"))
+    steps = derived["steps"]
+    expected = range(steps["fill"], steps["total"] + 1, derived["dump_every_steps"])
+    assert [int(f.name.split(".")[1]) for f in frames] == list(expected)
+    counts = {f.read_text().split("ITEM: NUMBER OF ATOMS\n")[1].split("\n")[0] for f in frames}
+    assert counts == {str(derived["particle_count"])}
+    assert diagnostics["atoms"] == derived["particle_count"] <= 400
+    assert diagnostics["atoms_constant"]
+
+
+def test_wall_drives_the_bed_and_fill_is_as_asked(killed_and_resumed):
+    _, _, diagnostics, *_ = killed_and_resumed
+    assert diagnostics["wall_slip_ratio"] >= 0.8
+    assert diagnostics["fill_fraction"] == pytest.approx(diagnostics["fill_fraction_requested"], rel=0.05)
+    assert 25.0 < diagnostics["theta_deg"] < 50.0
+    assert diagnostics["kinetic_energy_settled"] < 1e-3  # at rest before the drum turns
+    assert diagnostics["particle_steps_per_second"] > 0
+
+
+def test_diagnostics_series_cover_the_run(killed_and_resumed):
+    _, derived, diagnostics, *_ = killed_and_resumed
+    series = diagnostics["series"]
+    lengths = {len(values) for values in series.values()}
+    assert len(lengths) == 1
+    assert series["time"] == sorted(series["time"]) and series["time"][0] < 0 < series["time"][-1]
+
+
+def test_old_restarts_are_pruned(killed_and_resumed):
+    rundir, *_ = killed_and_resumed
+    assert len(restart_files(rundir)) <= runner.KEEP_RESTARTS
+
+
+@pytest.fixture
+def smoke_rundir(tmp_path):
+    render_deck(load_scene(builtin_scene("smoke")), tmp_path)
+    return tmp_path
+
+
+def _set_timestep(rundir: Path, factor: float) -> None:
+    physics = rundir / "physics.lmp"
+    derived = read_run_folder(rundir)["derived"]
+    text = "\n".join(
+        f"timestep {factor * derived['rayleigh_time_si']!r}" if line.startswith("timestep") else line
+        for line in physics.read_text().splitlines()
+    )
+    physics.write_text(text + "\n")
+
+
+def test_forced_huge_timestep_fails_loudly(smoke_rundir):
+    _set_timestep(smoke_rundir, 10.0)
+    with pytest.raises(RunError, match=r"LIGGGHTS failed: ERROR|kinetic energy blew up|lost grains|grains in the drum"):
+        run_case(smoke_rundir, force=True, progress_stream=io.StringIO())
+    assert not (smoke_rundir / "diagnostics.json").exists()
+
+
+def test_in_run_check_stops_a_step_above_the_rayleigh_bound(smoke_rundir, monkeypatch):
+    # Skip the runner's own check, so that LIGGGHTS' check/timestep/gran has to catch it.
+    monkeypatch.setattr(runner, "check_timestep", lambda *args: None)
+    _set_timestep(smoke_rundir, 0.3)
+    with pytest.raises(RunError, match=r"LIGGGHTS failed: ERROR.*"):
+        run_case(smoke_rundir, progress_stream=io.StringIO())
+    assert not (smoke_rundir / "diagnostics.json").exists()
+
+
+def test_deck_error_line_reaches_the_message(smoke_rundir):
+    with open(smoke_rundir / "physics.lmp", "a") as handle:
+        handle.write("fix broken all no_such_style\n")
+    with pytest.raises(RunError, match=r"LIGGGHTS failed: ERROR: .*no_such_style|Invalid fix style"):
+        run_case(smoke_rundir, progress_stream=io.StringIO())
+
+
+def test_kinetic_energy_blowup_stops_the_run(smoke_rundir, monkeypatch):
+    monkeypatch.setattr(runner, "BLOWUP_FACTOR", 1e-30)
+    with pytest.raises(RunError, match=r"kinetic energy blew up at step \d+"):
+        run_case(smoke_rundir, progress_stream=io.StringIO())
+    assert not (smoke_rundir / "diagnostics.json").exists()
