@@ -19,9 +19,29 @@ from model.equations import (
     volume_fraction_profile,
 )
 from model.errors import FitError, ModelError, ParameterError
+from model.fitting import (
+    CampaignFit,
+    CampaignProfile,
+    FlowAngleFit,
+    ProfileFit,
+    fit_campaign,
+    fit_flow_angle,
+    fit_profile,
+)
+from model.regimes import ExponentialRegime, LinearRegime, Regimes
 
 __all__ = [
+    "CampaignFit",
+    "CampaignProfile",
+    "ExponentialRegime",
     "FitError",
+    "FlowAngleFit",
+    "LinearRegime",
+    "ProfileFit",
+    "Regimes",
+    "fit_campaign",
+    "fit_flow_angle",
+    "fit_profile",
     "ModelError",
     "ParameterError",
     "flow_angle",

@@ -382,7 +382,12 @@ def creep_decay_length(lam, *, alpha=1.0, beta=1.0):
 
 
 def _velocity_shape(z, lam, R, form):
-    """v / gamma0 without the drum term (Eq. 11 or its full form); z, lam, R checked."""
+    """v / gamma0 without the drum term (Eq. 11 or its full form).
+
+    z, lam and R are checked by the caller and broadcast against each other,
+    so a grid of (lam, R) can be evaluated at once.
+    """
+    z, lam, R = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (z, lam, R)))
     flowing = z >= -R
     zf = np.where(flowing, z, -R)  # flowing-layer branch, clamped into [-R, 0]
     zs = np.where(flowing, -R, z)  # static branch, clamped into (-inf, -R]
@@ -395,13 +400,13 @@ def _velocity_shape(z, lam, R, form):
     top = 0.5 * lam * a * a
     static = top * static_exp
     t0 = R / lam
-    if t0 < _SERIES_T:
-        integral = lam * (_G(t0) - _G(-zf / lam))
-    else:
-        w = (zf + R) / lam
-        e1 = np.exp(zf / lam)
-        integral = lam * (w + 2.0 * e1 * np.expm1(-w) - 0.5 * e1 * e1 * np.expm1(-2.0 * w))
-    flow = top + integral
+    thin = t0 < _SERIES_T
+    # thin layer (R < lam/2): difference of G summed from its series; thick layer: expm1 form in w = (z+R)/lam
+    series = lam * (_G(np.where(thin, t0, 0.0)) - _G(np.where(thin, -zf / lam, 0.0)))
+    w = np.where(thin, 0.0, (zf + R) / lam)
+    e1 = np.exp(np.where(thin, 0.0, zf / lam))
+    closed = lam * (w + 2.0 * e1 * np.expm1(-w) - 0.5 * e1 * e1 * np.expm1(-2.0 * w))
+    flow = top + np.where(thin, series, closed)
     return np.where(flowing, flow, static)
 
 

@@ -1,0 +1,312 @@
+r"""The two regimes of a measured profile, fitted without the model's equations.
+
+This module owns the model-free half of a profile fit: a log-linear fit of the
+creep in the static phase (the model says its decay length is lambda/2) and a
+straight-line fit of the flowing layer (the model says its slope is gamma0),
+and the tests that decide that a regime is absent: "no flowing layer", "no
+exponential regime", or both for a profile that is noise only.
+
+The boundary between the phases is the R of the model fit; everything else
+here uses only the data and their error bars.
+"""
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+__all__ = [
+    "ExponentialRegime",
+    "LinearRegime",
+    "Regimes",
+    "classify_regimes",
+    "fit_exponential_regime",
+    "fit_linear_regime",
+]
+
+#: A point is above the noise when v > SIGNIFICANCE * v_err.
+SIGNIFICANCE = 3.0
+#: Fewest points for a line (2 parameters and one degree of freedom).
+MIN_LINEAR_POINTS = 3
+#: Fewest points above the noise for the creep fit.
+MIN_EXPONENTIAL_POINTS = 4
+#: The creep must span at least this many decades of v.
+MIN_DECADES = 1.0
+#: A two-phase fit must beat a one-phase alternative by this much chi^2
+#: (in units of the reduced chi^2 when that exceeds 1): 3 sigma for one parameter.
+DELTA_CHI2 = 9.0
+
+
+@dataclass(frozen=True)
+class ExponentialRegime:
+    """Log-linear fit v = A exp(z / decay_length) of the creep below z = -R.
+
+    Attributes
+    ----------
+    decay_length, decay_length_err : float
+        Decay length of v and its standard error, in grain diameters. The model
+        says lambda / 2 (Eq. 11).
+    r2 : float
+        Squared correlation of ln v and z over the points used.
+    z_min, z_max : float
+        Depth range of the points used, in grain diameters.
+    decades : float
+        Decades of v that the fitted exponential spans over [z_min, z_max].
+    n_points : int
+        Number of points used (those above the noise).
+    """
+
+    decay_length: float
+    decay_length_err: float
+    r2: float
+    z_min: float
+    z_max: float
+    decades: float
+    n_points: int
+
+
+@dataclass(frozen=True)
+class LinearRegime:
+    """Straight-line fit v = intercept + slope z of the flowing layer above z = -R.
+
+    Attributes
+    ----------
+    slope, slope_err : float
+        Velocity gradient and its standard error, in sqrt(g/d). The model says
+        gamma0 (Eq. 11).
+    intercept : float
+        Velocity extrapolated to z = 0, in sqrt(g d).
+    r2 : float
+        Squared correlation of v and z over the points used.
+    z_min, z_max : float
+        Depth range of the points used, in grain diameters.
+    n_points : int
+        Number of points used.
+    """
+
+    slope: float
+    slope_err: float
+    intercept: float
+    r2: float
+    z_min: float
+    z_max: float
+    n_points: int
+
+
+@dataclass(frozen=True)
+class Regimes:
+    """The regimes found in a profile; a regime not found is ``None`` with a reason."""
+
+    exponential: ExponentialRegime | None
+    exponential_reason: str | None
+    linear: LinearRegime | None
+    linear_reason: str | None
+
+    def to_dict(self):
+        """JSON-ready layout: ``exponential``, ``exponential_reason``, ``linear``, ``linear_reason``."""
+        return {
+            "exponential": None if self.exponential is None else asdict(self.exponential),
+            "exponential_reason": self.exponential_reason,
+            "linear": None if self.linear is None else asdict(self.linear),
+            "linear_reason": self.linear_reason,
+        }
+
+
+def _weighted_line(x, y, sigma):
+    """Weighted straight line y = a + b x; returns a, b, cov(a, b), chi2."""
+    w = 1.0 / sigma**2
+    design = np.column_stack([np.ones_like(x), x]) * np.sqrt(w)[:, None]
+    coef, *_ = np.linalg.lstsq(design, y * np.sqrt(w), rcond=None)
+    cov = np.linalg.inv(design.T @ design)
+    chi2 = float(np.sum(w * (y - coef[0] - coef[1] * x) ** 2))
+    return float(coef[0]), float(coef[1]), cov, chi2
+
+
+def _r2(x, y):
+    if np.ptp(x) == 0.0 or np.ptp(y) == 0.0:
+        return 0.0
+    return float(np.corrcoef(x, y)[0, 1] ** 2)
+
+
+def _birge(chi2, dof):
+    """sqrt(max(1, chi2/dof)): widen error bars when the scatter exceeds them."""
+    return math.sqrt(max(1.0, chi2 / dof)) if dof > 0 else 1.0
+
+
+def fit_exponential_regime(z, v, v_err, *, z_top):
+    """Fit the creep: a weighted log-linear fit of the points below `z_top` that rise above the noise.
+
+    Parameters
+    ----------
+    z, v, v_err : ndarray of shape (n,)
+        Depths (d), velocities and their errors (sqrt(g d)); v without any
+        drum term.
+    z_top : float
+        Upper end of the static phase (-R), in grain diameters.
+
+    Returns
+    -------
+    regime : ExponentialRegime or None
+    reason : str or None
+        Why no regime was found, starting with "no exponential regime".
+
+    Notes
+    -----
+    ln v is fitted with weights (v / v_err)^2, the first-order error of ln v,
+    so that every decade of the creep counts by its signal-to-noise ratio and
+    points at or below the noise floor (including v <= 0) are left out. The
+    error of the decay length is widened by sqrt(chi2_red) when the scatter
+    exceeds the error bars.
+    """
+    use = (z < z_top) & (v > SIGNIFICANCE * v_err)
+    n = int(use.sum())
+    if n < MIN_EXPONENTIAL_POINTS:
+        return None, (
+            f"no exponential regime: only {n} point(s) below z=-R={z_top:.4g} rise above "
+            f"{SIGNIFICANCE:g} sigma (need {MIN_EXPONENTIAL_POINTS})"
+        )
+    zu, vu, eu = z[use], v[use], v_err[use]
+    _, k, cov, chi2 = _weighted_line(zu, np.log(vu), eu / vu)
+    if not k > 0.0:
+        return None, f"no exponential regime: v does not decrease with depth below z=-R={z_top:.4g}"
+    k_err = math.sqrt(cov[1, 1]) * _birge(chi2, n - 2)
+    decay = 1.0 / k
+    z_min, z_max = float(zu.min()), float(zu.max())
+    decades = (z_max - z_min) * k / math.log(10.0)
+    if decades < MIN_DECADES:
+        return None, (
+            f"no exponential regime: the creep below z=-R={z_top:.4g} spans only {decades:.2f} "
+            f"decade(s) of v (need {MIN_DECADES:g})"
+        )
+    regime = ExponentialRegime(
+        decay_length=decay,
+        decay_length_err=k_err / k**2,
+        r2=_r2(zu, np.log(vu)),
+        z_min=z_min,
+        z_max=z_max,
+        decades=decades,
+        n_points=n,
+    )
+    return regime, None
+
+
+def fit_linear_regime(z, v, v_err, *, z_bottom):
+    """Fit the flowing layer: a weighted straight line through the points above `z_bottom`.
+
+    Parameters
+    ----------
+    z, v, v_err : ndarray of shape (n,)
+        Depths (d), velocities and their errors (sqrt(g d)); v without any
+        drum term.
+    z_bottom : float
+        Lower end of the flowing layer (-R), in grain diameters.
+
+    Returns
+    -------
+    regime : LinearRegime or None
+    reason : str or None
+        Why no regime was found, starting with "no flowing layer".
+    """
+    use = z >= z_bottom
+    n = int(use.sum())
+    if n < MIN_LINEAR_POINTS:
+        return None, (
+            f"no flowing layer: only {n} point(s) lie above z=-R={z_bottom:.4g} (need {MIN_LINEAR_POINTS})"
+        )
+    zu, vu, eu = z[use], v[use], v_err[use]
+    a, b, cov, chi2 = _weighted_line(zu, vu, eu)
+    b_err = math.sqrt(cov[1, 1]) * _birge(chi2, n - 2)
+    if not b > SIGNIFICANCE * b_err:
+        return None, (
+            f"no flowing layer: the slope above z=-R={z_bottom:.4g} is {b:.3g} +- {b_err:.2g}, "
+            f"not {SIGNIFICANCE:g} sigma above zero"
+        )
+    regime = LinearRegime(
+        slope=b,
+        slope_err=b_err,
+        intercept=a,
+        r2=_r2(zu, vu),
+        z_min=float(zu.min()),
+        z_max=float(zu.max()),
+        n_points=n,
+    )
+    return regime, None
+
+
+def _single_exponential_chi2(z, v, v_err):
+    """Best chi^2 of v = A exp(z / ell) over the whole profile (A >= 0 profiled out)."""
+    w = 1.0 / v_err**2
+    span = max(float(np.ptp(z)), 1e-6)
+
+    def chi2(log_ell):
+        f = np.exp(z / math.exp(log_ell) - z.max() / math.exp(log_ell))
+        den = float(np.sum(w * f * f))
+        amp = max(float(np.sum(w * f * v)) / den, 0.0) if den > 0.0 else 0.0
+        return float(np.sum(w * (v - amp * f) ** 2))
+
+    grid = np.linspace(math.log(1e-3 * span), math.log(1e3 * span), 121)
+    values = [chi2(g) for g in grid]
+    i = int(np.argmin(values))
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, len(grid) - 1)]
+    if hi <= lo:
+        return values[i]
+    best = minimize_scalar(chi2, bounds=(lo, hi), method="bounded", options={"xatol": 1e-8})
+    return min(float(best.fun), values[i])
+
+
+def classify_regimes(z, v, v_err, *, R, chi2_model, dof_model):
+    """Fit both regimes of a profile and decide which are present.
+
+    Parameters
+    ----------
+    z, v, v_err : ndarray of shape (n,)
+        Depths (d), velocities and errors (sqrt(g d)), v without drum term.
+    R : float
+        Flowing-layer thickness from the model fit, in grain diameters.
+    chi2_model : float
+        chi^2 of the model fit.
+    dof_model : int
+        Its degrees of freedom.
+
+    Returns
+    -------
+    Regimes
+
+    Notes
+    -----
+    Besides the checks of :func:`fit_linear_regime` and
+    :func:`fit_exponential_regime`, a phase is declared absent when a
+    one-phase description of the whole profile fits as well as the model:
+    a single exponential ("no flowing layer") or a straight line ("no
+    exponential regime", the profile flows all the way down). "As well" means
+    a chi^2 larger by less than :data:`DELTA_CHI2`, in units of the model's
+    reduced chi^2 when that exceeds 1.
+    """
+    scale = max(1.0, chi2_model / dof_model) if dof_model > 0 else 1.0
+    linear, linear_reason = fit_linear_regime(z, v, v_err, z_bottom=-R)
+    if linear is not None:
+        delta = (_single_exponential_chi2(z, v, v_err) - chi2_model) / scale
+        if delta < DELTA_CHI2:
+            linear, linear_reason = None, (
+                f"no flowing layer: a single exponential fits the whole profile as well as the two-phase "
+                f"model (delta chi2 = {delta:.3g} < {DELTA_CHI2:g})"
+            )
+    exponential, exponential_reason = fit_exponential_regime(z, v, v_err, z_top=-R)
+    if exponential is not None:
+        *_, chi2_line = _weighted_line(z, v, v_err)
+        delta = (chi2_line - chi2_model) / scale
+        if delta < DELTA_CHI2:
+            exponential, exponential_reason = None, (
+                f"no exponential regime: a straight line fits the whole profile as well as the two-phase "
+                f"model, it flows all the way down (delta chi2 = {delta:.3g} < {DELTA_CHI2:g})"
+            )
+    if exponential is None and linear is not None and (-R - z.min()) < 0.2 * np.ptp(z):
+        exponential_reason += f"; the flowing layer reaches z={-R:.4g}, near the bottom of the data: it flows all the way down"
+    return Regimes(exponential, exponential_reason, linear, linear_reason)
+
+
+def noise_only_regimes(n_significant, n_points):
+    """The regimes of a profile with (almost) no point above the noise."""
+    what = f"noise only ({n_significant} of {n_points} points rise above {SIGNIFICANCE:g} sigma)"
+    return Regimes(None, f"no exponential regime: {what}", None, f"no flowing layer: {what}")
