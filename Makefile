@@ -11,7 +11,8 @@ CORES  ?= 2
 .PHONY: demo test test-fast smoke lint fmt report bench liggghts install clean
 
 demo: $(STAMP)
-	$(BIN)/python -m dem_cases demo --np $(CORES)
+	$(BIN)/python -m dem_cases render dem_cases/scenes/default.yaml -o results/demo/default
+	$(BIN)/python -m dem_cases run results/demo/default --np $(CORES)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

@@ -6,8 +6,9 @@ check SCENE.yaml
     Validate a scene and print its particle count, time step and steps.
 render SCENE.yaml -o RUNDIR
     Write the LIGGGHTS decks, meshes and ``scene.json`` into RUNDIR.
-run RUNDIR [--np N] [--force] [--fresh]
-    Run (or resume) the case and write ``diagnostics.json``.
+run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR]
+    Run (or resume) the case and write ``diagnostics.json``; with
+    ``--workdir``, copy the rendered case to DIR and run it there.
 """
 
 import argparse
@@ -16,7 +17,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from dem_cases.deck import DUMP_PATTERN, render_deck
+from dem_cases.deck import DUMP_PATTERN, render_deck, stage_run_folder
 from dem_cases.runner import run_case
 from dem_cases.schedule import plan_schedule
 from dem_cases.spec import load_scene
@@ -55,6 +56,8 @@ def build_parser() -> ArgumentParser:
                      help="run even if the time step exceeds the Rayleigh or Hertz bound")
     run.add_argument("--fresh", action="store_true",
                      help="start from step 0, discarding restarts and a finished run")
+    run.add_argument("--workdir", type=Path, metavar="DIR",
+                     help="run in DIR, a copy of RUNDIR (kept if it already holds the same deck)")
     return parser
 
 
@@ -76,6 +79,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         path = render_deck(scene, args.output, dump_format=args.dump_format)
         print(f"rendered {args.scene} into {args.output} ({path.name})")
     elif args.command == "run":
+        if args.workdir is not None:
+            args.rundir = stage_run_folder(args.rundir, args.workdir)
         diagnostics = run_case(args.rundir, nprocs=args.np, force=args.force, fresh=args.fresh)
         print(
             f"{args.rundir}: {diagnostics['steps_done']} steps, {diagnostics['atoms']} grains,"

@@ -387,6 +387,49 @@ def _clear_run_state(rundir: Path) -> None:
                 path.unlink()
 
 
+DECK_FILES = ("in.drum", "in.resume", "physics.lmp", "rotate.lmp", "scene.json")
+
+
+def stage_run_folder(source: str | Path, target: str | Path) -> Path:
+    """Copy a rendered case from `source` into the folder `target` where it will run.
+
+    A workflow keeps the rendered deck and the run in different folders.
+    When `target` already holds the same deck, it is left alone, so that a
+    killed run there can resume; a different deck there is replaced and its
+    run state removed.
+
+    Returns
+    -------
+    Path
+        `target`.
+
+    Raises
+    ------
+    RenderError
+        If `source` is not a rendered run folder.
+    """
+    source, target = Path(source), Path(target)
+    if not (source / "scene.json").is_file():
+        raise RenderError(f"{source / 'scene.json'}: not found; render the case first")
+    names = list(DECK_FILES) + [str(p.relative_to(source)) for p in sorted(source.glob("meshes/*.stl"))]
+    same = all((target / n).is_file() and (target / n).read_bytes() == (source / n).read_bytes() for n in names)
+    if same:
+        return target
+    try:
+        target.mkdir(parents=True, exist_ok=True)
+        (target / "scene.json").unlink(missing_ok=True)
+        _clear_run_state(target)
+        for name in names:
+            if name == "scene.json":
+                continue
+            (target / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(source / name, target / name)
+        shutil.copyfile(source / "scene.json", target / "scene.json")  # last: the folder is complete
+    except OSError as exc:
+        raise RenderError(f"{target}: cannot stage the run folder ({exc.strerror})") from None
+    return target
+
+
 def render_deck(scene: Scene, rundir: str | Path, *, dump_format: str = "text") -> Path:
     """Write the decks, meshes and ``scene.json`` of `scene` into `rundir`.
 

@@ -133,3 +133,22 @@ def test_rendering_again_clears_the_old_run(smoke_data, tmp_path):
     (tmp_path / "log.liggghts").write_text("old")
     render_deck(scene, tmp_path)
     assert not (tmp_path / "dumps").exists() and not (tmp_path / "log.liggghts").exists()
+
+
+def test_staging_copies_once_and_keeps_a_resumable_run(smoke_data, tmp_path):
+    from dem_cases.deck import stage_run_folder
+
+    source, target = tmp_path / "render", tmp_path / "run"
+    render_deck(parse_scene(smoke_data), source)
+    stage_run_folder(source, target)
+    assert (target / "scene.json").read_bytes() == (source / "scene.json").read_bytes()
+    assert (target / "meshes" / "end_lo.stl").exists()
+    (target / "restart").mkdir()
+    (target / "restart" / "drum.100.restart").write_bytes(b"state")
+    stage_run_folder(source, target)  # same deck: the run state stays
+    assert (target / "restart" / "drum.100.restart").exists()
+    smoke_data["drum"]["omega"] = 0.02
+    render_deck(parse_scene(smoke_data), source)
+    stage_run_folder(source, target)  # a new deck: the old run goes
+    assert not (target / "restart").exists()
+    assert "shear x 1.143" in (target / "rotate.lmp").read_text()
