@@ -1,0 +1,226 @@
+"""``python -m model fit`` and ``paper-figure``: FIT.json layout, one-line errors, nothing written on failure."""
+
+import json
+import math
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+
+from drumflow.cli import run_cli
+from model import velocity_profile
+from model.cli import PROFILE_COLUMNS, main
+from model.synthetic import depth_grid, synthetic_profile
+
+GAMMA0, LAM, R, OMEGA, H = 0.55, 2.2, 4.0, 0.002, 30.0
+
+
+def _write_profiles(path, *, rows=None, sidecar=True, columns=PROFILE_COLUMNS, seed=1):
+    """A postproc-like profile CSV: lab velocity with a rigid rotation, and velocity_rel with it removed."""
+    z = depth_grid(gamma0=GAMMA0, lam=LAM, R=R)
+    rng = np.random.default_rng(seed)
+    v_rel, v_rel_err = synthetic_profile(z, gamma0=GAMMA0, lam=LAM, R=R, rng=rng)
+    v_lab = v_rel + OMEGA * z  # bed turning rigidly about the drum centre on the free surface
+    table = {
+        "z": z,
+        "velocity": v_lab,
+        "velocity_err": v_rel_err,
+        "volume_fraction": np.full_like(z, 0.6),
+        "volume_fraction_err": np.full_like(z, 0.01),
+        "temperature": np.full_like(z, 0.01),
+        "n_samples": np.full_like(z, 400.0),
+        "velocity_rel": v_rel,
+        "velocity_rel_err": v_rel_err,
+        "extra_column": np.zeros_like(z),
+    }
+    names = [*columns, "extra_column"]
+    lines = [",".join(names)]
+    for i in range(z.size):
+        lines.append(",".join(repr(float(table[c][i])) for c in names))
+    if rows is not None:
+        lines = lines[: rows + 1]
+    path.write_text("\n".join(lines) + "\n")
+    if sidecar:
+        side = {"theta_deg": 28.1, "theta_err_deg": 0.2, "bed_omega": OMEGA * 0.98, "omega": OMEGA, "drum_radius": H}
+        path.with_suffix(".json").write_text(json.dumps(side))
+    return path
+
+
+def _run(argv, capsys):
+    status = run_cli(main, argv)
+    out = capsys.readouterr()
+    return status, out.out, out.err
+
+
+def test_fit_writes_the_documented_layout(tmp_path, capsys):
+    csv = _write_profiles(tmp_path / "profiles.csv")
+    out = tmp_path / "fit.json"
+    status, stdout, stderr = _run(["fit", str(csv), "-o", str(out)], capsys)
+    assert status == 0, stderr
+    assert stderr == "" and "gamma0=" in stdout
+    fit = json.loads(out.read_text())
+    for key in ("gamma0", "gamma0_err", "lam", "lam_err", "R", "R_err", "chi2_red", "converged", "form", "frame", "regimes", "summary"):
+        assert key in fit
+    assert fit["frame"] == "bed" and fit["form"] == "asymptotic" and fit["equation"] == "Eq. 11"
+    assert fit["omega"] == OMEGA and fit["omega_source"] == "sidecar" and fit["H"] == H
+    assert fit["converged"] is True
+    for name, truth in (("gamma0", GAMMA0), ("lam", LAM), ("R", R)):
+        assert abs(fit[name] - truth) <= 4 * fit[f"{name}_err"]
+    exp, lin = fit["regimes"]["exponential"], fit["regimes"]["linear"]
+    assert set(exp) >= {"decay_length", "decay_length_err", "r2", "z_min", "z_max", "decades"}
+    assert set(lin) >= {"slope", "slope_err", "r2", "z_min", "z_max"}
+    assert fit["regimes"]["exponential_reason"] is None and fit["regimes"]["linear_reason"] is None
+    summary = fit["summary"]
+    assert summary["verdict"] == "fitted"
+    assert_allclose(summary["decay_length_model"], fit["lam"] / 2, rtol=1e-12)
+    assert_allclose(summary["R_eq17"], H * math.sqrt(4 * OMEGA / (3 * fit["gamma0"])), rtol=1e-12)
+    assert summary["theta_deg"] == 28.1
+
+
+def test_flags_override_the_sidecar_and_lab_frame_fits_eq16(tmp_path, capsys):
+    z = depth_grid(gamma0=GAMMA0, lam=LAM, R=R)
+    rng = np.random.default_rng(4)
+    v, v_err = synthetic_profile(z, gamma0=GAMMA0, lam=LAM, R=R, omega=0.004, H=40.0, rng=rng)
+    csv = _write_profiles(tmp_path / "p.csv")  # sidecar says omega=0.002, H=30
+    text = csv.read_text().splitlines()
+    header = text[0].split(",")
+    i_v, i_e = header.index("velocity"), header.index("velocity_err")
+    body = []
+    for k, line in enumerate(text[1:]):
+        cells = line.split(",")
+        cells[i_v], cells[i_e] = repr(float(v[k])), repr(float(v_err[k]))
+        body.append(",".join(cells))
+    csv.write_text("\n".join([text[0], *body]) + "\n")
+    out = tmp_path / "fit.json"
+    status, _, stderr = _run(["fit", str(csv), "--frame", "lab", "--omega", "0.004", "--H", "40", "-o", str(out)], capsys)
+    assert status == 0, stderr
+    fit = json.loads(out.read_text())
+    assert fit["equation"] == "Eq. 16" and fit["omega_source"] == "flag" and fit["H"] == 40.0
+    assert abs(fit["gamma0"] - GAMMA0) <= 4 * fit["gamma0_err"]
+
+
+def test_full_form_flag(tmp_path, capsys):
+    csv = _write_profiles(tmp_path / "p.csv", sidecar=False)
+    out = tmp_path / "fit.json"
+    status, _, stderr = _run(["fit", str(csv), "--form", "full", "-o", str(out)], capsys)
+    assert status == 0, stderr
+    fit = json.loads(out.read_text())
+    assert fit["form"] == "full" and fit["equation"] == "Eq. 11 (full form)"
+    assert fit["omega"] is None and fit["summary"]["R_eq17"] is None
+
+
+def test_degenerate_profile_is_written_with_reasons(tmp_path, capsys):
+    z = np.arange(-20.0, 0.0, 0.5) + 0.25
+    rng = np.random.default_rng(2)
+    noise = 1e-4 * rng.standard_normal(z.size)
+    lines = ["z,velocity,velocity_err,velocity_rel,velocity_rel_err"]
+    lines += [f"{a!r},{b!r},1e-4,{b!r},1e-4" for a, b in zip(z.tolist(), noise.tolist(), strict=True)]
+    csv = tmp_path / "noise.csv"
+    csv.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "fit.json"
+    status, stdout, _ = _run(["fit", str(csv), "-o", str(out)], capsys)
+    assert status == 0
+    fit = json.loads(out.read_text())
+    assert fit["gamma0"] is None and fit["converged"] is False and fit["degenerate"] is True
+    assert fit["regimes"]["exponential"] is None and fit["regimes"]["exponential_reason"].startswith("no exponential regime")
+    assert fit["regimes"]["linear"] is None and fit["regimes"]["linear_reason"].startswith("no flowing layer")
+    assert fit["summary"]["verdict"] == "degenerate"
+    assert "degenerate" in stdout
+
+
+def _break(path, column, line, value):
+    rows = path.read_text().splitlines()
+    header = rows[0].split(",")
+    cells = rows[line - 1].split(",")
+    cells[header.index(column)] = value
+    rows[line - 1] = ",".join(cells)
+    path.write_text("\n".join(rows) + "\n")
+
+
+@pytest.mark.parametrize(
+    ("damage", "pattern"),
+    [
+        (lambda p: _write_profiles(p, columns=[c for c in PROFILE_COLUMNS if c != "velocity_rel_err"]), r"missing column 'velocity_rel_err'"),
+        (lambda p: _break(p, "velocity_rel", 5, "abc"), r"column 'velocity_rel' has a non-numeric value 'abc' on line 5"),
+        (lambda p: _break(p, "velocity_rel", 7, "nan"), r"column 'velocity_rel' has 'nan' on line 7"),
+        (lambda p: _break(p, "z", 3, ""), r"column 'z' has a non-numeric value '\(empty\)' on line 3"),
+        (lambda p: _break(p, "velocity_rel_err", 4, "0"), r"column 'velocity_rel_err' has 0\.0 on line 4"),
+        (lambda p: _break(p, "z", 2, "1.5"), r"column 'z' has 1\.5 > 0 on line 2"),
+        (lambda p: _write_profiles(p, rows=4), r"4 data row\(s\), a fit needs at least 6"),
+        (lambda p: p.write_text(""), r"empty file"),
+        (lambda p: p.with_suffix(".json").write_text("{not json"), r"p\.json: not readable as JSON"),
+        (lambda p: p.with_suffix(".json").write_text('{"omega": "fast"}'), r"key 'omega' must be a finite number"),
+    ],
+)
+def test_malformed_input_is_one_line_and_writes_nothing(tmp_path, capsys, damage, pattern):
+    csv = _write_profiles(tmp_path / "p.csv")
+    damage(csv)
+    out = tmp_path / "fit.json"
+    status, stdout, stderr = _run(["fit", str(csv), "-o", str(out)], capsys)
+    assert status == 2
+    assert stdout == ""
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: ")
+    assert "p." in lines[0]
+    assert re.search(pattern, lines[0]), lines[0]
+    assert not out.exists()
+    assert list(tmp_path.glob(".fit.json*")) == []
+
+
+@pytest.mark.parametrize(
+    ("argv", "pattern"),
+    [
+        (["fit", "{csv}", "-o", "{out}", "--bogus"], r"unrecognized arguments: --bogus"),
+        (["fit", "{csv}"], r"the following arguments are required: -o"),
+        (["fit", "{csv}", "--omega", "fast", "-o", "{out}"], r"argument --omega: invalid float value: 'fast'"),
+        (["fit", "{csv}", "--frame", "drum", "-o", "{out}"], r"argument --frame: invalid choice: 'drum'"),
+        (["fit", "{csv}", "--omega", "-0.1", "--frame", "lab", "-o", "{out}"], r"omega=-0\.1 must be >= 0"),
+        (["fit", "{missing}", "-o", "{out}"], r"missing\.csv: no such file"),
+        (["paper-figure", "-o", "{out}", "--omega", "0.9"], r"omega=0\.9 is too large"),
+        (["frobnicate"], r"invalid choice: 'frobnicate'"),
+    ],
+)
+def test_bad_command_lines(tmp_path, capsys, argv, pattern):
+    csv = _write_profiles(tmp_path / "p.csv")
+    out = tmp_path / "out.json"
+    argv = [a.format(csv=csv, out=out, missing=tmp_path / "missing.csv") for a in argv]
+    status, stdout, stderr = _run(argv, capsys)
+    assert status == 2 and stdout == ""
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1
+    assert re.search(pattern, lines[0]), lines[0]
+    assert not out.exists()
+
+
+def test_lab_frame_without_drum_parameters(tmp_path, capsys):
+    csv = _write_profiles(tmp_path / "p.csv", sidecar=False)
+    status, _, stderr = _run(["fit", str(csv), "--frame", "lab", "-o", str(tmp_path / "f.json")], capsys)
+    assert status == 2 and "--frame lab needs --omega and --H" in stderr
+
+
+def test_paper_figure(tmp_path, capsys):
+    out = tmp_path / "fig2.png"
+    status, stdout, stderr = _run(["paper-figure", "-o", str(out), "--omega", "0.001", "0.002"], capsys)
+    assert status == 0, stderr
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rows = [line.split() for line in stdout.splitlines() if line.strip() and line.split()[0][0].isdigit()]
+    assert len(rows) == 2
+    omega, R_used, theta, _ = (float(x) for x in rows[1])
+    # Eq. 17 and Eq. 14 with the published values, by hand
+    assert_allclose(R_used, 75 * math.sqrt(4 * 0.002 / (3 * 0.63)), rtol=1e-4)
+    assert_allclose(theta, math.radians(27.5) + 32.6 * 0.002, rtol=1e-5)
+    assert omega == 0.002
+
+
+def test_python_dash_m_model(tmp_path):
+    csv = _write_profiles(tmp_path / "p.csv")
+    out = tmp_path / "fit.json"
+    ok = subprocess.run([sys.executable, "-m", "model", "fit", str(csv), "-o", str(out)], capture_output=True, text=True, check=False)
+    assert ok.returncode == 0, ok.stderr
+    bad = subprocess.run([sys.executable, "-m", "model", "fit", str(csv), "--nope"], capture_output=True, text=True, check=False)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert json.loads(out.read_text())["converged"] is True
+    assert velocity_profile(0.0, gamma0=1.0, lam=1.0, R=1.0) == 1.5  # the package imports without side effects
