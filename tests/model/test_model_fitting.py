@@ -294,3 +294,23 @@ def test_flow_angle_fit_rejects_bad_input():
         fit_flow_angle([0.001] * 3, [0.5, 0.55, 0.6])
     with pytest.raises(ValueError, match=r"^theta contains nan"):
         fit_flow_angle([0.001, 0.002, 0.003], [0.5, np.nan, 0.6])
+
+
+def test_profile_the_model_does_not_describe_exactly():
+    # DEM-like: a softplus joins the creep (decay length 1.1 d) to a linear layer (slope 0.5, ~4 d thick),
+    # with uneven error bars and points below zero at depth. The fit converges, finds both regimes,
+    # and widens its errors by sqrt(chi2_red) because the shape is not Eq. 11.
+    rng = np.random.default_rng(0)
+    z = np.arange(-16.0, 0.0, 0.25) + 0.125
+    truth = 0.5 * 1.1 * np.logaddexp(0.0, (z + 4.0) / 1.1)
+    v_err = np.sqrt((0.02 * truth) ** 2 + 1e-8) * np.exp(rng.uniform(-1.2, 1.2, z.size))
+    v = truth + v_err * rng.standard_normal(z.size)
+    assert np.any(v < 0.0)
+    fit = fit_profile(z, v, v_err)
+    assert fit.converged, fit.reason
+    assert fit.chi2_red > 2.0
+    assert_allclose(fit.error_scale, math.sqrt(fit.chi2_red), rtol=1e-12)
+    # the softplus still bends just below -R, which lengthens the measured decay a little
+    assert_allclose(fit.regimes.exponential.decay_length, 1.1, rtol=0.12)
+    assert fit.regimes.exponential.decades > 2.4
+    assert_allclose(fit.regimes.linear.slope, 0.5, rtol=0.1)
