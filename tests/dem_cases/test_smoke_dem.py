@@ -147,3 +147,18 @@ def test_kinetic_energy_blowup_stops_the_run(smoke_rundir, monkeypatch):
     with pytest.raises(RunError, match=r"kinetic energy blew up at step \d+"):
         run_case(smoke_rundir, progress_stream=io.StringIO())
     assert not (smoke_rundir / "diagnostics.json").exists()
+
+
+def test_same_seed_reproduces_the_frames(killed_and_resumed, tmp_path):
+    # The killed attempt ran on one process from step 0; a fresh run of the
+    # same scene and seed on one process must write the same frames up to
+    # the step the resumed attempt restarted from.
+    rundir, derived, diagnostics, *_ = killed_and_resumed
+    [resumed] = diagnostics["resumed_from"]
+    render_deck(load_scene(builtin_scene("smoke")), tmp_path)
+    run_case(tmp_path, progress_stream=io.StringIO())
+    frames = [f for f in sorted((rundir / "dumps").glob("drum.*.lammpsdump"))
+              if int(f.name.split(".")[1]) <= resumed]
+    assert len(frames) >= 2
+    for frame in frames:
+        assert (tmp_path / "dumps" / frame.name).read_text() == frame.read_text(), frame.name
