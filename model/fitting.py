@@ -82,8 +82,9 @@ class ProfileFit:
         The optimiser converged, the covariance is finite and the profile is
         not degenerate.
     degenerate : bool
-        A regime is missing, so the model's three parameters are not all
-        determined; the parameters are then ``None``.
+        A phase is missing (no flowing layer, no exponential regime, or noise
+        only), so the model's three parameters are not all determined; the
+        parameters are then ``None``.
     reason : str or None
         Why the fit is degenerate or did not converge.
     form : {"asymptotic", "full"}
@@ -381,9 +382,9 @@ def fit_profile(z, v, v_err=None, *, omega=0.0, H=None, form="asymptotic"):
     if solution is None:
         solution = _fit_shape(z, y, sigma, form, R_max)
     chi2_red = solution.chi2 / dof
-    regimes = classify_regimes(z, y, sigma, R=float(solution.x[2]), chi2_model=solution.chi2, dof_model=dof)
-    if regimes.linear is None or regimes.exponential is None:
-        return _degenerate(regimes, n, dof, form, omega, H, errors, chi2_red=chi2_red)
+    regimes, degenerate = classify_regimes(z, y, sigma, R=float(solution.x[2]), lam=float(solution.x[1]), chi2_model=solution.chi2, dof_model=dof)
+    if degenerate is not None:
+        return _degenerate(regimes, n, dof, form, omega, H, errors, chi2_red=chi2_red, reason=degenerate)
 
     cov = _covariance(solution.jac)
     scale = math.sqrt(max(1.0, chi2_red))
@@ -423,9 +424,7 @@ def fit_profile(z, v, v_err=None, *, omega=0.0, H=None, form="asymptotic"):
     )
 
 
-def _degenerate(regimes, n, dof, form, omega, H, errors, *, chi2_red=None, reason=None):
-    if reason is None:
-        reason = "; ".join(r for r in (regimes.linear_reason, regimes.exponential_reason) if r)
+def _degenerate(regimes, n, dof, form, omega, H, errors, *, reason, chi2_red=None):
     return ProfileFit(
         gamma0=None,
         gamma0_err=None,

@@ -6,8 +6,9 @@ straight-line fit of the flowing layer (the model says its slope is gamma0),
 and the tests that decide that a regime is absent: "no flowing layer", "no
 exponential regime", or both for a profile that is noise only.
 
-The boundary between the phases is the R of the model fit; everything else
-here uses only the data and their error bars.
+The boundary between the phases is the R of the model fit, with a margin of
+min(lambda/2, R/4) on either side; everything else here uses only the data and their
+error bars.
 """
 
 import math
@@ -40,7 +41,7 @@ DELTA_CHI2 = 9.0
 
 @dataclass(frozen=True)
 class ExponentialRegime:
-    """Log-linear fit v = A exp(z / decay_length) of the creep below z = -R.
+    """Log-linear fit v = A exp(z / decay_length) of the creep below z = -R - margin (see classify_regimes).
 
     Attributes
     ----------
@@ -68,7 +69,7 @@ class ExponentialRegime:
 
 @dataclass(frozen=True)
 class LinearRegime:
-    """Straight-line fit v = intercept + slope z of the flowing layer above z = -R.
+    """Straight-line fit v = intercept + slope z of the flowing layer above z = -R + margin (see classify_regimes).
 
     Attributes
     ----------
@@ -143,13 +144,13 @@ def fit_exponential_regime(z, v, v_err, *, z_top):
         Depths (d), velocities and their errors (sqrt(g d)); v without any
         drum term.
     z_top : float
-        Upper end of the static phase (-R), in grain diameters.
+        Upper end of the creep fit (-R - margin in a profile fit), in grain diameters.
 
     Returns
     -------
     regime : ExponentialRegime or None
     reason : str or None
-        Why no regime was found, starting with "no exponential regime".
+        Why no regime was found, starting with "exponential regime not found".
 
     Notes
     -----
@@ -163,20 +164,20 @@ def fit_exponential_regime(z, v, v_err, *, z_top):
     n = int(use.sum())
     if n < MIN_EXPONENTIAL_POINTS:
         return None, (
-            f"no exponential regime: only {n} point(s) below z=-R={z_top:.4g} rise above "
+            f"exponential regime not found: only {n} point(s) below z={z_top:.4g} rise above "
             f"{SIGNIFICANCE:g} sigma (need {MIN_EXPONENTIAL_POINTS})"
         )
     zu, vu, eu = z[use], v[use], v_err[use]
     _, k, cov, chi2 = _weighted_line(zu, np.log(vu), eu / vu)
     if not k > 0.0:
-        return None, f"no exponential regime: v does not decrease with depth below z=-R={z_top:.4g}"
+        return None, f"exponential regime not found: v does not decrease with depth below z={z_top:.4g}"
     k_err = math.sqrt(cov[1, 1]) * _birge(chi2, n - 2)
     decay = 1.0 / k
     z_min, z_max = float(zu.min()), float(zu.max())
     decades = (z_max - z_min) * k / math.log(10.0)
     if decades < MIN_DECADES:
         return None, (
-            f"no exponential regime: the creep below z=-R={z_top:.4g} spans only {decades:.2f} "
+            f"exponential regime not found: the creep below z={z_top:.4g} spans only {decades:.2f} "
             f"decade(s) of v (need {MIN_DECADES:g})"
         )
     regime = ExponentialRegime(
@@ -200,26 +201,26 @@ def fit_linear_regime(z, v, v_err, *, z_bottom):
         Depths (d), velocities and their errors (sqrt(g d)); v without any
         drum term.
     z_bottom : float
-        Lower end of the flowing layer (-R), in grain diameters.
+        Lower end of the line fit (-R + margin in a profile fit), in grain diameters.
 
     Returns
     -------
     regime : LinearRegime or None
     reason : str or None
-        Why no regime was found, starting with "no flowing layer".
+        Why no regime was found, starting with "linear regime not found".
     """
     use = z >= z_bottom
     n = int(use.sum())
     if n < MIN_LINEAR_POINTS:
         return None, (
-            f"no flowing layer: only {n} point(s) lie above z=-R={z_bottom:.4g} (need {MIN_LINEAR_POINTS})"
+            f"linear regime not found: only {n} point(s) lie above z={z_bottom:.4g} (need {MIN_LINEAR_POINTS})"
         )
     zu, vu, eu = z[use], v[use], v_err[use]
     a, b, cov, chi2 = _weighted_line(zu, vu, eu)
     b_err = math.sqrt(cov[1, 1]) * _birge(chi2, n - 2)
     if not b > SIGNIFICANCE * b_err:
         return None, (
-            f"no flowing layer: the slope above z=-R={z_bottom:.4g} is {b:.3g} +- {b_err:.2g}, "
+            f"linear regime not found: the slope above z={z_bottom:.4g} is {b:.3g} +- {b_err:.2g}, "
             f"not {SIGNIFICANCE:g} sigma above zero"
         )
     regime = LinearRegime(
@@ -255,8 +256,8 @@ def _single_exponential_chi2(z, v, v_err):
     return min(float(best.fun), values[i])
 
 
-def classify_regimes(z, v, v_err, *, R, chi2_model, dof_model):
-    """Fit both regimes of a profile and decide which are present.
+def classify_regimes(z, v, v_err, *, R, lam, chi2_model, dof_model):
+    """Fit both regimes of a profile and decide whether each phase is there at all.
 
     Parameters
     ----------
@@ -264,6 +265,12 @@ def classify_regimes(z, v, v_err, *, R, chi2_model, dof_model):
         Depths (d), velocities and errors (sqrt(g d)), v without drum term.
     R : float
         Flowing-layer thickness from the model fit, in grain diameters.
+    lam : float
+        Screening length from the model fit, in grain diameters. The regimes
+        leave out a margin of min(lam/2, R/4) on either side of z = -R (lam/2
+        is the model's velocity length; R/4 keeps most of a thin layer): the
+        creep is fitted below -R - margin and the layer above -R + margin, so
+        that a smooth crossover in real data does not bend either fit.
     chi2_model : float
         chi^2 of the model fit.
     dof_model : int
@@ -271,39 +278,63 @@ def classify_regimes(z, v, v_err, *, R, chi2_model, dof_model):
 
     Returns
     -------
-    Regimes
+    regimes : Regimes
+    degenerate : str or None
+        Why the profile lacks a phase, so that the model's parameters are not
+        all determined; None when both phases are there.
 
     Notes
     -----
-    Besides the checks of :func:`fit_linear_regime` and
-    :func:`fit_exponential_regime`, a phase is declared absent when a
-    one-phase description of the whole profile fits as well as the model:
-    a single exponential ("no flowing layer") or a straight line ("no
-    exponential regime", the profile flows all the way down). "As well" means
-    a chi^2 larger by less than :data:`DELTA_CHI2`, in units of the model's
-    reduced chi^2 when that exceeds 1.
+    A phase is absent, and the fit degenerate, when it holds too few points
+    (fewer than 3 above z = -R; fewer than 4 above 3 sigma below it) or when
+    a one-phase description of the whole profile fits as well as the model: a
+    single exponential ("no flowing layer") or a straight line ("no
+    exponential regime": it flows all the way down). "As well" means a chi^2
+    larger by less than :data:`DELTA_CHI2`, in units of the model's reduced
+    chi^2 when that exceeds 1. A phase that is there but whose regime fit
+    fails its own checks (a slope within 3 sigma of zero, less than a decade
+    of creep) leaves that regime ``None`` with a reason, and the parameters
+    stand.
     """
     scale = max(1.0, chi2_model / dof_model) if dof_model > 0 else 1.0
-    linear, linear_reason = fit_linear_regime(z, v, v_err, z_bottom=-R)
-    if linear is not None:
+    margin = min(0.5 * lam, 0.25 * R)
+    linear, linear_reason = fit_linear_regime(z, v, v_err, z_bottom=-R + margin)
+    exponential, exponential_reason = fit_exponential_regime(z, v, v_err, z_top=-R - margin)
+
+    no_flow = None
+    n_flow = int(np.sum(z >= -R))
+    if n_flow < MIN_LINEAR_POINTS:
+        no_flow = f"no flowing layer: only {n_flow} point(s) lie above z=-R={-R:.4g} (need {MIN_LINEAR_POINTS})"
+    else:
         delta = (_single_exponential_chi2(z, v, v_err) - chi2_model) / scale
         if delta < DELTA_CHI2:
-            linear, linear_reason = None, (
+            no_flow = (
                 f"no flowing layer: a single exponential fits the whole profile as well as the two-phase "
                 f"model (delta chi2 = {delta:.3g} < {DELTA_CHI2:g})"
             )
-    exponential, exponential_reason = fit_exponential_regime(z, v, v_err, z_top=-R)
-    if exponential is not None:
+    no_creep = None
+    n_creep = int(np.sum((z < -R) & (v > SIGNIFICANCE * v_err)))
+    if n_creep < MIN_EXPONENTIAL_POINTS:
+        no_creep = (
+            f"no exponential regime: only {n_creep} point(s) below z=-R={-R:.4g} rise above "
+            f"{SIGNIFICANCE:g} sigma (need {MIN_EXPONENTIAL_POINTS})"
+        )
+    else:
         *_, chi2_line = _weighted_line(z, v, v_err)
         delta = (chi2_line - chi2_model) / scale
         if delta < DELTA_CHI2:
-            exponential, exponential_reason = None, (
+            no_creep = (
                 f"no exponential regime: a straight line fits the whole profile as well as the two-phase "
                 f"model, it flows all the way down (delta chi2 = {delta:.3g} < {DELTA_CHI2:g})"
             )
-    if exponential is None and linear is not None and (-R - z.min()) < 0.2 * np.ptp(z):
-        exponential_reason += f"; the flowing layer reaches z={-R:.4g}, near the bottom of the data: it flows all the way down"
-    return Regimes(exponential, exponential_reason, linear, linear_reason)
+    if no_creep is not None and no_flow is None and "all the way down" not in no_creep and (-R - z.min()) < 0.2 * np.ptp(z):
+        no_creep += f"; the flowing layer reaches z={-R:.4g}, near the bottom of the data: it flows all the way down"
+    if no_flow is not None:
+        linear, linear_reason = None, no_flow
+    if no_creep is not None:
+        exponential, exponential_reason = None, no_creep
+    degenerate = "; ".join(r for r in (no_flow, no_creep) if r) or None
+    return Regimes(exponential, exponential_reason, linear, linear_reason), degenerate
 
 
 def noise_only_regimes(n_significant, n_points):

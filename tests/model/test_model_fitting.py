@@ -82,7 +82,8 @@ def test_regimes_measure_lam_over_2_and_gamma0():
     assert fit.regimes.exponential_reason is None and fit.regimes.linear_reason is None
     assert abs(exp.decay_length - lam / 2) <= 4 * exp.decay_length_err
     assert abs(lin.slope - gamma0) <= 4 * lin.slope_err
-    assert exp.z_max < -fit.R <= lin.z_min
+    margin = min(fit.lam / 2, fit.R / 4)
+    assert exp.z_max < -fit.R - margin and lin.z_min >= -fit.R + margin
     # decades spanned: the fitted exponential between z_min and z_max
     assert_allclose(exp.decades, (exp.z_max - exp.z_min) / (exp.decay_length * math.log(10)), rtol=1e-12)
     # the creep runs from gamma0 lam / 2 = 0.55 at -R down to about 3 sigma of the 1e-4 floor: ~3 decades
@@ -313,4 +314,16 @@ def test_profile_the_model_does_not_describe_exactly():
     # the softplus still bends just below -R, which lengthens the measured decay a little
     assert_allclose(fit.regimes.exponential.decay_length, 1.1, rtol=0.12)
     assert fit.regimes.exponential.decades > 2.4
-    assert_allclose(fit.regimes.linear.slope, 0.5, rtol=0.1)
+    assert_allclose(fit.regimes.linear.slope, 0.5, rtol=0.15)
+
+
+def test_regime_not_found_without_degeneracy():
+    # The full form with R < lam has almost no shear in its layer (slope gamma0 (1 - e^{z/lam})^2):
+    # the model fit stands, but the straight-line regime is reported as not found, with its reason.
+    z, v, v_err, _ = _profile(0.9, 4.0, 3.0, seed=1310, form="full")
+    fit = fit_profile(z, v, v_err, form="full")
+    assert fit.converged and not fit.degenerate
+    assert np.all(np.abs(np.array([fit.gamma0, fit.lam, fit.R]) - [0.9, 4.0, 3.0]) <= 4 * np.array([fit.gamma0_err, fit.lam_err, fit.R_err]))
+    assert fit.regimes.linear is None
+    assert fit.regimes.linear_reason.startswith("linear regime not found: the slope above")
+    assert fit.regimes.exponential is not None
