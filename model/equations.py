@@ -176,8 +176,8 @@ def viscous_stress_profile(z, *, lam, R, F, nu_c=0.64):
 
     Returns
     -------
-    ndarray
-        sigma^v(z) in units of rho_0 g d, same shape as `z`.
+    float or ndarray
+        sigma^v(z) in units of rho_0 g d, same shape as `z` (a float for scalar z).
 
     Raises
     ------
@@ -231,8 +231,8 @@ def volume_fraction_profile(z, *, lam, zeta, R, F, phi_M, nu_c=0.64):
 
     Returns
     -------
-    ndarray
-        nu(z), dimensionless, same shape as `z`.
+    float or ndarray
+        nu(z), dimensionless, same shape as `z` (a float for scalar z).
 
     Raises
     ------
@@ -439,9 +439,9 @@ def velocity_profile(z, *, gamma0, lam, R, omega=0.0, H=None, form="asymptotic")
 
     Returns
     -------
-    ndarray
-        v_x(z) in sqrt(g d), same shape as `z`; positive (downhill) in the
-        flowing layer.
+    float or ndarray
+        v_x(z) in sqrt(g d), same shape as `z` (a float for scalar z);
+        positive (downhill) in the flowing layer.
 
     Raises
     ------
