@@ -33,7 +33,7 @@ import numpy as np
 from scipy.optimize import least_squares, minimize
 
 from model._validate import check_array, check_depth, check_drum, check_form
-from model.equations import _drum_term, _velocity_shape, flowing_layer_thickness
+from model.equations import _drum_term, _velocity_shape, flowing_layer_thickness, velocity_profile
 from model.errors import FitError, ParameterError
 from model.regimes import SIGNIFICANCE, Regimes, classify_regimes, noise_only_regimes
 
@@ -131,8 +131,6 @@ class ProfileFit:
         if self.gamma0 is None:
             msg = f"the fit has no parameters: {self.reason}"
             raise FitError(msg)
-        from model.equations import velocity_profile
-
         return velocity_profile(z, gamma0=self.gamma0, lam=self.lam, R=self.R, omega=self.omega, H=self.H, form=self.form)
 
     def to_dict(self):

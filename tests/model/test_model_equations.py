@@ -121,7 +121,11 @@ def test_no_overflow_nan_or_warning_at_extremes(form, lam, R):
     v = velocity_profile(z, gamma0=0.63, lam=lam, R=R, form=form)
     assert np.all(np.isfinite(v))
     assert np.all(v >= 0.0)
-    assert v[-1] == 0.0 or R / lam > 1e3 - 1  # at z = -1e4 the creep is exp(-2e4/lam) or smaller, except R ~ 1e4
+    # the deepest point against the static branch written out by hand (it underflows to 0 unless R ~ 1e4)
+    a2 = math.expm1(-R / lam) ** 2 if form == "full" else 1.0
+    deep = 0.63 * lam / 2 * a2 * math.exp(2 * (z[-1] + R) / lam) if z[-1] < -R else 0.63 * (z[-1] + R + lam / 2)
+    if form == "asymptotic" or z[-1] < -R:
+        assert_allclose(v[-1], deep, rtol=1e-12, atol=1e-300)
 
 
 def test_deep_creep_is_one_exponent():
