@@ -1,0 +1,39 @@
+# A paper-scale campaign: the drum of Bonamy & Mills' Fig. 2 (H = 75 d,
+# W = 2.33 d, half full of steel beads d = 3 mm with a particle friction
+# angle Phi_m = 10 degrees, tan(10 deg) = 0.176), at four rotation rates in
+# the range of Fig. 2a. About 24,000 grains a case: hours of LIGGGHTS per
+# case on one core, so run it on a cluster (README: "On a SLURM cluster").
+campaign:
+  name: paper
+  groups:
+    - scene: default
+      label: steel
+      set:
+        drum.radius: 75.0                  # H (d)
+        drum.thickness: 2.33               # W (d)
+        drum.fill_fraction: 0.5
+        grains.diameter_m: 0.003
+        grains.density_kg_m3: 7800.0       # steel
+        friction.particle_particle: 0.176  # tan(Phi_m), Phi_m = 10 deg
+        friction.particle_end_wall: 0.176
+        friction.particle_drum: 0.8
+        phases.fill: {seconds: 3.0}
+        phases.transient: {seconds: 10.0}  # about 570 sqrt(d/g)
+        phases.average: {seconds: 10.0}
+        numerics.dump_interval: {seconds: 0.07}
+      sweep:
+        drum.omega: [0.001, 0.002, 0.003, 0.004]    # sqrt(g/d)
+
+dem:
+  dump_format: binary
+  particle_steps_per_core_second: 3.0e+6
+
+coarse_grain:
+  strip_half_width: 5.0
+  kernel: heaviside
+  kernel_width: 0.5
+  z_top: 0.0
+
+fit:
+  form: asymptotic
+  wall_margin: 1.5

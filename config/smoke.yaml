@@ -1,0 +1,27 @@
+# The smoke campaign (make smoke, and the tests): the smoke drum (H = 10 d,
+# about 350 grains) at three rotation rates, shortened. It checks that every
+# step runs; H = 10 d is too small to trust the fitted creep length.
+campaign:
+  name: smoke
+  set:
+    phases.transient: {seconds: 0.8}
+    phases.average: {seconds: 0.6}
+  groups:
+    - scene: smoke
+      label: h10
+      sweep:
+        drum.omega: [0.02, 0.03, 0.04]    # sqrt(g/d)
+
+dem:
+  dump_format: binary
+  particle_steps_per_core_second: 3.0e+6
+
+coarse_grain:
+  strip_half_width: 3.0
+  kernel: heaviside
+  kernel_width: 0.5
+  z_top: 0.0
+
+fit:
+  form: asymptotic
+  wall_margin: 1.0

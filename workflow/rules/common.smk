@@ -1,0 +1,68 @@
+# The campaign's case table, from the validated config, and the helpers the
+# rules share. A bad config stops here, before any job, with the field named:
+# first the JSON schema, then every case's scene (dem_cases.spec).
+import math
+import re
+
+from snakemake.exceptions import WorkflowError
+from snakemake.utils import validate
+
+from dem_cases.schedule import plan_schedule
+from drumflow.campaign import expand_campaign
+from drumflow.errors import DrumflowError
+
+
+validate(config, "../../config/schemas/config.schema.yaml")
+
+try:
+    CASES = {case.name: case for case in expand_campaign(config["campaign"])}
+except DrumflowError as exc:
+    raise WorkflowError(f"invalid campaign config: {exc}") from None
+
+CAMPAIGN = config["campaign"]["name"]
+
+
+wildcard_constraints:
+    case="|".join(re.escape(name) for name in CASES),
+    campaign=re.escape(CAMPAIGN),
+
+
+def case_scene_file(wildcards):
+    """The scene YAML a case starts from."""
+    return str(CASES[wildcards.case].scene_path)
+
+
+def case_overrides(wildcards):
+    """The scene fields a case sets, as dotted names."""
+    return CASES[wildcards.case].overrides
+
+
+def case_omega(wildcards):
+    """The case's nominal rotation rate, in sqrt(g/d)."""
+    return CASES[wildcards.case].omega
+
+
+def liggghts_minutes(wildcards, threads):
+    """Wall minutes a cluster job asks for: twice the estimate from the case's particle-steps."""
+    schedule = plan_schedule(CASES[wildcards.case].scene)
+    particle_steps = schedule.insertion.particle_count * schedule.total
+    rate = config["dem"]["particle_steps_per_core_second"] * threads
+    return 10 + math.ceil(2.0 * particle_steps / rate / 60.0)
+
+
+def campaign_targets():
+    """Everything the report shows: per-case figures and the campaign's figures and tables."""
+    per_case = [rules.draw_drum.output.picture, *rules.plot_case.output]
+    campaign = [*rules.plot_campaign.output, *rules.tabulate_cost.output, *rules.paper_figure.output]
+    return expand(per_case, case=sorted(CASES)) + expand(campaign, campaign=CAMPAIGN)
+
+
+BENCHMARKED_PER_CASE = (
+    "render_deck",
+    "run_liggghts",
+    "coarse_grain_profiles",
+    "draw_drum",
+    "fit_profile",
+    "plot_case",
+)
+"""Per-case rules with a benchmark file, whose costs the report tabulates."""

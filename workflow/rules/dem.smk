@@ -1,0 +1,45 @@
+# DEM: render each case's LIGGGHTS deck, then run it (resumably) on MPI ranks.
+
+
+rule render_deck:
+    input:
+        scene=case_scene_file,
+    output:
+        scene="results/render_deck/{case}/scene.json",
+    log:
+        "logs/render_deck/{case}.log",
+    benchmark:
+        "results/benchmarks/render_deck/{case}.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=5,
+    params:
+        overrides=case_overrides,
+        dump_format=lookup(dpath="dem/dump_format", within=config),
+    script:
+        "../scripts/render_deck.py"
+
+
+# Only diagnostics.json (the runner's completion marker) is declared. Snakemake
+# deletes a job's declared outputs before it runs the job again, and the
+# dumps/ and restart/ folders beside it must survive a kill: run again, the
+# job resumes LIGGGHTS from the newest restart file and keeps the frames it
+# had already written. Never declare dumps/ or restart/ as outputs.
+# The MPI ranks are the job's threads: capped by --cores locally, and set
+# per cluster job with --set-threads run_liggghts=N (profiles/slurm/).
+rule run_liggghts:
+    input:
+        scene=rules.render_deck.output.scene,
+    output:
+        diagnostics="results/run_liggghts/{case}/diagnostics.json",
+    log:
+        "logs/run_liggghts/{case}.log",
+    benchmark:
+        "results/benchmarks/run_liggghts/{case}.tsv"
+    threads: 2
+    resources:
+        mem_mb=2000,
+        runtime=liggghts_minutes,
+    script:
+        "../scripts/run_liggghts.py"

@@ -1,0 +1,46 @@
+# The model fits: Eq. 11 to each case, then the campaign (gamma0 and lambda
+# shared, Eq. 14 for theta(Omega), R against Eq. 17).
+
+
+rule fit_profile:
+    input:
+        profiles=rules.coarse_grain_profiles.output.profiles,
+        sidecar=rules.coarse_grain_profiles.output.sidecar,
+    output:
+        fit="results/fit_profile/{case}/fit.json",
+    log:
+        "logs/fit_profile/{case}.log",
+    benchmark:
+        "results/benchmarks/fit_profile/{case}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=10,
+    params:
+        omega=case_omega,
+        form=lookup(dpath="fit/form", within=config),
+        wall_margin=lookup(dpath="fit/wall_margin", within=config),
+    script:
+        "../scripts/fit_profile.py"
+
+
+rule fit_campaign:
+    input:
+        fits=expand(rules.fit_profile.output.fit, case=sorted(CASES)),
+        profiles=expand(rules.coarse_grain_profiles.output.profiles, case=sorted(CASES)),
+    output:
+        campaign="results/fit_campaign/{campaign}/campaign.json",
+    log:
+        "logs/fit_campaign/{campaign}.log",
+    benchmark:
+        "results/benchmarks/fit_campaign/{campaign}.tsv"
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=20,
+    params:
+        cases=sorted(CASES),
+        form=lookup(dpath="fit/form", within=config),
+        wall_margin=lookup(dpath="fit/wall_margin", within=config),
+    script:
+        "../scripts/fit_campaign.py"

@@ -1,0 +1,28 @@
+"""Glue: run, or resume, one case in LIGGGHTS on the job's threads as MPI ranks.
+
+Progress (percentage done, time left) goes both to the terminal and to the log.
+"""
+
+import sys
+from pathlib import Path
+
+from dem_cases.deck import stage_run_folder
+from dem_cases.runner import run_case
+
+
+class Tee:
+    def __init__(self, *streams):
+        self.streams = streams
+
+    def write(self, text):
+        for stream in self.streams:
+            stream.write(text)
+            stream.flush()
+
+    def flush(self):
+        pass
+
+
+with open(snakemake.log[0], "a") as log:
+    run_dir = stage_run_folder(Path(snakemake.input.scene).parent, Path(snakemake.output.diagnostics).parent)
+    run_case(run_dir, nprocs=snakemake.threads, progress_stream=Tee(sys.stderr, log))

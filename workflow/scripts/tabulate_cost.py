@@ -1,0 +1,12 @@
+"""Glue: CPU seconds per rule from the benchmark files (drumflow.campaign.cost_table)."""
+
+import sys
+
+from drumflow.campaign import cost_table
+from drumflow.report import cost_table_html
+
+sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long as the job
+files = {rule: dict(zip(snakemake.params.cases, snakemake.input[rule], strict=True))
+         for rule in snakemake.input.keys() if rule != "fit_campaign"}
+files["fit_campaign"] = {snakemake.wildcards.campaign: snakemake.input.fit_campaign}
+cost_table_html(cost_table(files), snakemake.output.cost)
