@@ -587,11 +587,14 @@ def _read_pandas(header: FrameHeader, index: int, data: bytes) -> DumpFrame:
     except (ValueError, pd.errors.ParserError) as exc:
         msg = f"{header.label}: corrupt atom data ({str(exc).splitlines()[0][:120]})"
         raise DumpFormatError(msg) from exc
-    if table.shape != (header.natoms, len(header.columns)) or np.isnan(table).any():
+    if table.shape != (header.natoms, len(header.columns)):
         msg = (
             f"{header.label}: corrupt atom data, expected {header.natoms} lines of "
-            f"{len(header.columns)} values (got shape {table.shape}, or a missing value)"
+            f"{len(header.columns)} values (got {table.shape[0]} x {table.shape[1]})"
         )
+        raise DumpFormatError(msg)
+    if not np.all(np.isfinite(table)):
+        msg = f"{header.label}: non-finite or missing value in the atom data (a blown-up run or a corrupt dump)"
         raise DumpFormatError(msg)
     return _table_to_frame(header, index, table)
 
@@ -668,27 +671,18 @@ def read_dumps(
             yield _read_pandas(header, index, data)
 
 
-def _mdanalysis_universe(files: list[Path], radius_column: str):
-    import MDAnalysis
-
-    kwargs = dict(
+def _mdanalysis_kwargs(radius_column: str) -> dict:
+    return dict(
         format="LAMMPSDUMP",
         lammps_coordinate_convention="unscaled",
         additional_columns=[radius_column],
         dt=1.0,
     )
-    with warnings.catch_warnings():
-        # LIGGGHTS dumps carry no masses, so MDAnalysis guesses 1.0 and says so.
-        # drumflow never uses MDAnalysis masses: it weights grains by radius**3.
-        warnings.filterwarnings("ignore", message="Guessed all Masses to 1.0", category=UserWarning)
-        if len(files) == 1:
-            return MDAnalysis.Universe(str(files[0]), **kwargs)
-        return MDAnalysis.Universe(
-            str(files[0]), [str(f) for f in files], topology_format="LAMMPSDUMP", **kwargs
-        )
 
 
 def _read_mdanalysis(headers: Sequence[FrameHeader]) -> Iterator[DumpFrame]:
+    import MDAnalysis
+
     for h in headers:
         if h.has_units_items:
             msg = (
@@ -696,52 +690,64 @@ def _read_mdanalysis(headers: Sequence[FrameHeader]) -> Iterator[DumpFrame]:
                 "cannot read; use reader 'pandas' (--reader pandas)"
             )
             raise DumpFormatError(msg)
-    # MDAnalysis reads a list of files in the order given: pass them in time order.
-    files: list[Path] = []
+    radius_column = "radius" if "radius" in headers[0].columns else "diameter"
     for h in headers:
-        if not files or files[-1] != h.path:
-            if h.path in files:
-                msg = f"{h.label}: frames of this file interleave in time with another file's"
-                raise DumpFormatError(msg)
-            files.append(h.path)
-    try:
-        radius_column = "radius" if "radius" in headers[0].columns else "diameter"
-        for h in headers:
-            if radius_column not in h.columns:
-                msg = f"{h.label}: has no {radius_column!r} column, unlike {headers[0].label}"
-                raise DumpFormatError(msg)
-        universe = _mdanalysis_universe(files, radius_column)
-        n_frames = len(universe.trajectory)
-    except (ValueError, IndexError, EOFError, OSError, KeyError) as exc:
-        msg = f"{files[0]}: MDAnalysis cannot read the dumps ({exc})"
-        raise DumpFormatError(msg) from exc
-    if n_frames != len(headers):
-        msg = f"{files[0]}: MDAnalysis found {n_frames} frames where the headers list {len(headers)}"
-        raise DumpFormatError(msg)
-    ids = np.asarray(universe.atoms.ids, dtype=np.int64)
-    trajectory = iter(universe.trajectory)
-    for index, header in enumerate(headers):
-        try:
-            ts = next(trajectory)
-            if not ts.has_velocities:
-                msg = f"{header.label}: dump has no velocities"
-                raise DumpFormatError(msg)
-            positions = ts.positions.astype(np.float64) + np.asarray(header.box_lo_si)
-            velocities = ts.velocities.astype(np.float64)
-            if "radius" in ts.data:
-                radii = np.asarray(ts.data["radius"], dtype=np.float64)
-            else:
-                radii = 0.5 * np.asarray(ts.data["diameter"], dtype=np.float64)
-            step = int(ts.data["step"])
-        except (ValueError, IndexError, EOFError, KeyError, StopIteration) as exc:
-            msg = f"{header.label}: corrupt atom data ({exc})"
-            raise DumpFormatError(msg) from exc
-        if step != header.step:
-            msg = f"{header.label}: MDAnalysis read step {step} here"
+        if radius_column not in h.columns:
+            msg = f"{h.label}: has no {radius_column!r} column, unlike {headers[0].label}"
             raise DumpFormatError(msg)
-        # MDAnalysis sorts atoms by id within each frame.
-        yield _finish(header, index, ids, positions, velocities, radii)
-    universe.trajectory.close()
+    # One reader per file, in time order, on the topology of the first file:
+    # a file that MDAnalysis cannot read is then known exactly.
+    groups: list[tuple[Path, list[FrameHeader]]] = []
+    for h in headers:
+        if groups and groups[-1][0] == h.path:
+            groups[-1][1].append(h)
+        elif any(path == h.path for path, _ in groups):
+            msg = f"{h.label}: frames of this file interleave in time with another file's"
+            raise DumpFormatError(msg)
+        else:
+            groups.append((h.path, [h]))
+    kwargs = _mdanalysis_kwargs(radius_column)
+    universe = None
+    index = 0
+    for path, file_headers in groups:
+        try:
+            with warnings.catch_warnings():
+                # LIGGGHTS dumps carry no masses, so MDAnalysis guesses 1.0 and
+                # says so. drumflow never uses MDAnalysis masses: it weights
+                # grains by radius**3.
+                warnings.filterwarnings("ignore", message="Guessed all Masses to 1.0", category=UserWarning)
+                if universe is None:
+                    universe = MDAnalysis.Universe(str(path), **kwargs)
+                    ids = np.asarray(universe.atoms.ids, dtype=np.int64)
+                else:
+                    universe.load_new(str(path), **kwargs)
+            n_frames = len(universe.trajectory)
+        except (ValueError, IndexError, EOFError, OSError, KeyError, TypeError) as exc:
+            msg = f"{file_headers[0].label}: MDAnalysis cannot read this dump ({str(exc).splitlines()[0][:160]})"
+            raise DumpFormatError(msg) from exc
+        if n_frames != len(file_headers):
+            msg = f"{path}: MDAnalysis found {n_frames} frames where the headers list {len(file_headers)}"
+            raise DumpFormatError(msg)
+        trajectory = iter(universe.trajectory)
+        for header in file_headers:
+            try:
+                ts = next(trajectory)
+                positions = ts.positions.astype(np.float64) + np.asarray(header.box_lo_si)
+                velocities = ts.velocities.astype(np.float64)
+                radii = np.asarray(ts.data[radius_column], dtype=np.float64)
+                if radius_column == "diameter":
+                    radii = 0.5 * radii
+                step = int(ts.data["step"])
+            except (ValueError, IndexError, EOFError, KeyError, StopIteration) as exc:
+                msg = f"{header.label}: corrupt atom data ({str(exc).splitlines()[0][:160]})"
+                raise DumpFormatError(msg) from exc
+            if step != header.step:
+                msg = f"{header.label}: MDAnalysis read step {step} here"
+                raise DumpFormatError(msg)
+            # MDAnalysis sorts atoms by id within each frame.
+            yield _finish(header, index, ids, positions, velocities, radii)
+            index += 1
+        universe.trajectory.close()
 
 
 # --------------------------------------------------------------------------

@@ -441,6 +441,49 @@ def _json_float(value):
     return value if math.isfinite(value) else None
 
 
+def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float) -> dict:
+    r"""The velocity below which the creep is not resolved.
+
+    Two limits, and the floor is the larger:
+
+    * statistical: the median standard error of ``velocity_rel`` in the rows
+      deeper than `deep_depth`;
+    * systematic: the smallest value that :math:`|v_\mathrm{rel}|`, averaged
+      over 3 neighbouring rows, reaches below the surface. Below the creep,
+      the relative velocity stops decaying there, because the bed does not
+      turn exactly rigidly (the grains near the drum wall slip and lag) and
+      because of the noise.
+
+    Parameters
+    ----------
+    z, velocity_rel, velocity_rel_err : ndarray of shape (n,)
+        The profile rows (grain diameters, sqrt(g d)).
+    deep_depth : float
+        Depth below which rows count as deep (grain diameters).
+
+    Returns
+    -------
+    dict
+        ``noise_floor``, ``statistical``, ``systematic`` (sqrt(g d)) and
+        ``depth``, where the systematic minimum lies (grain diameters).
+    """
+    z = np.asarray(z, dtype=np.float64)
+    v = np.abs(np.asarray(velocity_rel, dtype=np.float64))
+    err = np.asarray(velocity_rel_err, dtype=np.float64)
+    deep = z < -deep_depth
+    if np.count_nonzero(deep) < 2:
+        deep = z <= np.quantile(z, 0.25)
+    statistical = float(np.median(err[deep]))
+    below = np.nonzero(z < 0)[0]
+    if below.size >= 3:
+        smooth = np.convolve(v[below], np.ones(3) / 3.0, mode="valid")
+        k = int(np.argmin(smooth))
+        systematic, depth = float(smooth[k]), float(z[below][k + 1])
+    else:
+        systematic, depth = float(v.min()), float(z[int(np.argmin(v))])
+    return {"noise_floor": max(statistical, systematic), "statistical": statistical, "systematic": systematic, "depth": depth}
+
+
 def _mean_surface(records: Sequence[FrameRecord]) -> FreeSurface:
     t = np.mean([r.surface.tangent for r in records], axis=0)
     angle = math.atan2(t[1], t[0])
@@ -644,15 +687,7 @@ def _profiles_from_records(records, used, window: SteadyWindow, kernel, geometry
     omega = None if geometry.omega is None else -downhill * geometry.omega
 
     deep_depth = settings.deep_depth or 0.5 * (drum_radius + offset_mean)
-    z_rows = centers[rows]
-    deep = z_rows < -deep_depth
-    vr, vr_err = velocity_rel[rows], velocity_rel_err[rows]
-    if np.count_nonzero(deep) < 2:
-        deep = z_rows <= np.quantile(z_rows, 0.25)
-        floor_bins = "deepest quarter of the rows"
-    else:
-        floor_bins = f"rows deeper than {deep_depth:.4g} d"
-    noise_floor = max(float(np.sqrt(np.mean(vr[deep] ** 2))), float(np.median(vr_err[deep])))
+    floor = noise_floor(centers[rows], velocity_rel[rows], velocity_rel_err[rows], deep_depth)
 
     dt = geometry.timestep_si
     steps = np.array([r.step for r in records], dtype=np.int64)
@@ -678,8 +713,10 @@ def _profiles_from_records(records, used, window: SteadyWindow, kernel, geometry
         "omega": None if omega is None else float(omega),
         "bed_lag": None if not omega else float(1.0 - bed_omega / omega),
         "rotation_sense": "counter-clockwise" if downhill < 0 else "clockwise",
-        "noise_floor": float(noise_floor),
-        "noise_floor_from": floor_bins,
+        "noise_floor": floor["noise_floor"],
+        "noise_floor_statistical": floor["statistical"],
+        "noise_floor_systematic": floor["systematic"],
+        "noise_floor_depth": floor["depth"],
         "drum_radius": float(drum_radius),
         "drum_radius_source": sources.get("drum_radius"),
         "drum_thickness": float(thickness),
