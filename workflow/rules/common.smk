@@ -11,7 +11,6 @@ from dem_cases.schedule import plan_schedule
 from drumflow.campaign import expand_campaign
 from drumflow.errors import DrumflowError
 
-
 validate(config, "../../config/schemas/config.schema.yaml")
 
 try:
@@ -53,7 +52,11 @@ def liggghts_minutes(wildcards, threads):
 def campaign_targets():
     """Everything the report shows: per-case figures and the campaign's figures and tables."""
     per_case = [rules.draw_drum.output.picture, *rules.plot_case.output]
-    campaign = [*rules.plot_campaign.output, *rules.tabulate_cost.output, *rules.paper_figure.output]
+    campaign = [
+        *rules.plot_campaign.output,
+        *rules.tabulate_cost.output,
+        *rules.paper_figure.output,
+    ]
     return expand(per_case, case=sorted(CASES)) + expand(campaign, campaign=CAMPAIGN)
 
 
