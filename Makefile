@@ -7,12 +7,45 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 CORES  ?= 2
+SNAKEMAKE := $(BIN)/snakemake --cores $(CORES)
+CONFIG ?= config/config.yaml
+REPORT ?= results/report.html
+CASE   ?= demo_h20_omega0.02
 
-.PHONY: demo test test-fast smoke lint fmt report bench liggghts install clean
+.PHONY: demo test test-fast smoke lint fmt report report-check slurm-test chromium bench liggghts install clean
 
+# The default campaign (config/config.yaml), then its report.
 demo: $(STAMP)
-	$(BIN)/python -m dem_cases render dem_cases/scenes/default.yaml -o results/demo/default
-	$(BIN)/python -m dem_cases run results/demo/default --np $(CORES)
+	$(SNAKEMAKE) --configfile config/config.yaml
+	$(SNAKEMAKE) --configfile config/config.yaml --report results/report.html && echo "report: results/report.html"
+
+# The tiny campaign the tests run end to end (about 1.5 minutes on 2 cores).
+smoke: $(STAMP)
+	$(SNAKEMAKE) --configfile config/smoke.yaml
+	$(SNAKEMAKE) --configfile config/smoke.yaml --report results/report-smoke.html && echo "report: results/report-smoke.html"
+
+# The report of the campaign in CONFIG (make report CONFIG=config/smoke.yaml REPORT=...).
+report: $(STAMP)
+	$(SNAKEMAKE) --configfile $(CONFIG) --report $(REPORT) && echo "report: $(REPORT)"
+
+# Open the report in headless Chromium, click through it, keep screenshots in results/.
+report-check: $(STAMP) chromium
+	$(BIN)/python -m drumflow.report check $(REPORT) --case $(CASE) --screenshots results
+
+chromium:
+	@command -v chromium >/dev/null 2>&1 || { apt-get update && \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium ; }
+
+# The smoke campaign through snakemake --executor slurm on a one-node SLURM on localhost.
+slurm-test: $(STAMP)
+	$(BIN)/python -m pytest -m workflow tests/workflow/test_slurm.py -rs
+
+lint: $(STAMP)
+	$(BIN)/snakemake --lint
+	$(BIN)/snakefmt --check Snakefile workflow/
+
+fmt: $(STAMP)
+	$(BIN)/snakefmt Snakefile workflow/
 
 test: $(STAMP)
 	$(BIN)/python -m pytest

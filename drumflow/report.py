@@ -3,7 +3,7 @@ r"""The figures and tables of the campaign report.
 This module owns how a campaign is shown to the physicist who judges the
 model: per case, the velocity profile on linear and log axes with the fitted
 model and its two regimes shaded, the volume fraction and granular
-temperature, the drum coloured by speed and the run's diagnostics; for the
+temperature and the run's diagnostics; for the
 campaign, theta against Omega (Eq. 14), R against H Omega^(1/2) (Eq. 17),
 the fitted parameters and the cost of each rule. Where the axes match, the
 theory curves of the paper's Fig. 2 (its published gamma0 = 0.63,
@@ -184,35 +184,6 @@ def plot_fields(profiles_csv, fit_json, output, *, case: str = "") -> None:
     ax_t.set(xlabel=r"granular temperature $T$ (units of $g d$), log scale")
     ax_nu.set_ylim(z.min() - 0.5, 0.3)
     fig.suptitle(f"{case}: volume fraction and granular temperature at the drum centre", fontsize=11)
-    _save(fig, output)
-
-
-def draw_drum(dumps_dir, scene_json, output, *, case: str = "") -> None:
-    """The last dump frame in the cross-section, each grain a disc coloured by its speed."""
-    from postproc.dumps import expand_dump_paths, read_dumps
-    from postproc.geometry import DrumGeometry
-
-    geometry = DrumGeometry.from_scene(scene_json)
-    files = expand_dump_paths([dumps_dir])
-    frame = None
-    for frame in read_dumps(files[-1:], columns=geometry.dump_columns):
-        pass
-    plane = geometry.to_plane(frame)
-    speed = np.hypot(plane.VX, plane.VY)
-    H = geometry.drum_radius
-    fig, ax = plt.subplots(figsize=(6.4, 5.6), constrained_layout=True)
-    from matplotlib.collections import PatchCollection
-
-    discs = PatchCollection([plt.Circle((x, y), r) for x, y, r in zip(plane.X, plane.Y, plane.radius, strict=True)],
-                            cmap="viridis", edgecolors="none")
-    discs.set_array(speed)
-    ax.add_collection(discs)
-    ax.add_patch(plt.Circle((0, 0), H, fill=False, color="k", lw=1.0))
-    ax.set(xlim=(-H - 1, H + 1), ylim=(-H - 1, H + 1), aspect="equal", xlabel=r"$x$ (units of $d$)",
-           ylabel=r"$y$, up (units of $d$)")
-    fig.colorbar(discs, ax=ax, label=r"speed (units of $\sqrt{g d}$)")
-    t = frame.step * (geometry.timestep_si or 0.0) / geometry.time_unit_si
-    ax.set_title(f"{case}: last frame, t = {t:.0f} $\\sqrt{{d/g}}$, {plane.X.size} grains", fontsize=10)
     _save(fig, output)
 
 

@@ -44,5 +44,7 @@ rule draw_drum:
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        strip_half_width=lookup(dpath="coarse_grain/strip_half_width", within=config),
     script:
         "../scripts/draw_drum.py"
