@@ -429,6 +429,31 @@ def _last_true(mask):
     return np.where(rev.any(axis=1), idx, -1)
 
 
+def _top_of_dense_run(dense, start: int, gap: int):
+    """Last index of the dense run that holds `start`, bridging dips shorter than `gap` bins.
+
+    Going up from inside the bed, a dip below the threshold shorter than
+    `gap` bins is noise in the bed; a longer one separates the bed from
+    grains flying above it. Returns None if the run reaches the top.
+    """
+    n = dense.size
+    pos = start
+    while True:
+        rest = dense[pos:]
+        if rest.all():
+            return None
+        first_gap = pos + int(np.argmin(rest))
+        after = dense[first_gap:]
+        if not after.any():
+            return first_gap - 1 if first_gap > 0 else None
+        resume = first_gap + int(np.argmax(after))
+        if resume - first_gap >= gap:
+            return first_gap - 1 if first_gap > 0 else None
+        pos = resume
+        if pos >= n:
+            return None
+
+
 def _column_surfaces(u, h, radius, volume_scale, edges, bin_width, min_grains):
     """Surface heights of columns: where the smoothed volume fraction falls to half its value below.
 
@@ -464,22 +489,21 @@ def _column_surfaces(u, h, radius, volume_scale, edges, bin_width, min_grains):
     usable = (counts >= min_grains) & (top > 0)
     # First pass: half of the column's bulk value. Then half of the value
     # 1-3 d below that surface, so that a dilated flowing layer does not
-    # pull the surface down.
+    # pull the surface down. The crossing is the top of the dense run that
+    # holds the column's densest bin.
     threshold = 0.5 * _row_median(smooth, smooth >= 0.2 * top[:, None], 0.0)
-    rows = np.arange(n_col)
+    start = np.argmax(smooth, axis=1)
+    gap = max(1, int(round(1.0 / bin_width)))
     height = np.full(n_col, np.nan)
     for _pass in range(2):
-        # The highest dense bin: dips inside the bed do not matter, and a
-        # lone saltating grain above never reaches the threshold.
-        j = _last_true(smooth >= threshold[:, None])
-        ok = usable & (j >= 0) & (j + 1 < n_bins)
-        jj = np.clip(j, 0, n_bins - 2)
-        s0 = smooth[rows, jj]
-        s1 = smooth[rows, jj + 1]
-        with np.errstate(invalid="ignore", divide="ignore"):
-            frac = np.where(s0 != s1, (s0 - threshold) / (s0 - s1), 0.5)
-        height = np.where(ok, heights_axis[jj] + frac * bin_width, np.nan)
-        usable = ok
+        for c in np.nonzero(usable)[0]:
+            j = _top_of_dense_run(smooth[c] >= threshold[c], int(start[c]), gap)
+            if j is None:
+                usable[c] = False
+                continue
+            s0, s1 = smooth[c, j], smooth[c, j + 1]
+            frac = (s0 - threshold[c]) / (s0 - s1) if s0 != s1 else 0.5
+            height[c] = heights_axis[j] + frac * bin_width
         if _pass == 1:
             break
         hh = np.where(usable, height, 0.0)[:, None]

@@ -11,10 +11,9 @@ This module owns the statistics over time:
      \qquad 0 \le d \le m/2,
 
   the squared standard error of the mean of what is kept. Cutting too little
-  keeps the transient's bias; cutting too much inflates the error. Since the
-  statistic is noisy when few batches remain (relative error about
-  :math:`\sqrt{2/(m-d)}`), the earliest :math:`d` whose statistic lies within
-  that error of the minimum is taken, rather than the minimum itself.
+  keeps the transient's bias; cutting too much inflates the error. When the
+  minimum falls at the limit :math:`m/2`, the series is still drifting (or
+  too short) and a :class:`SteadyStateWarning` says so.
 * :func:`find_steady_window` applies it to the kinetic-energy and theta
   series and keeps the later of the two starts.
 * :func:`integrated_autocorrelation_time` (Sokal's windowed estimator) and
@@ -108,6 +107,11 @@ def mser_truncation(series, batch_size: int = 5) -> int:
     >>> 15 <= mser_truncation(y) <= 25
     True
     """
+    return _mser(series, batch_size)[0] * batch_size
+
+
+def _mser(series, batch_size: int) -> tuple[int, int, int]:
+    """(chosen, minimising, largest allowed) truncation, in batches."""
     y = np.asarray(series, dtype=np.float64)
     if batch_size < 1:
         msg = f"batch_size={batch_size!r} must be >= 1"
@@ -128,12 +132,7 @@ def mser_truncation(series, batch_size: int = 5) -> int:
     stat = ss / kept**2
     d_max = m // 2
     best = int(np.argmin(stat[: d_max + 1]))
-    # The statistic is itself noisy (relative error about sqrt(2 / kept)):
-    # take the earliest truncation that is as good within that error, so
-    # that a chance dip late in a stationary series does not throw data away.
-    tolerance = stat[best] * (1.0 + math.sqrt(2.0 / kept[best]))
-    d = int(np.nonzero(stat[: best + 1] <= tolerance)[0][0])
-    return d * batch_size
+    return best, best, d_max
 
 
 def integrated_autocorrelation_time(series, c: float = 5.0) -> float:
@@ -245,18 +244,19 @@ def find_steady_window(
                 "to find the steady state and estimate errors"
             )
             raise SteadyStateError(msg)
-        start_ke = mser_truncation(ke[:stop], batch_size)
-        start_th = mser_truncation(th[:stop], batch_size)
+        ke_cut = _mser(ke[:stop], batch_size)
+        th_cut = _mser(th[:stop], batch_size)
+        start_ke, start_th = ke_cut[0] * batch_size, th_cut[0] * batch_size
         start = max(start_ke, start_th)
         method = "mser-5" if batch_size == 5 else f"mser-{batch_size}"
-        half = (stop // batch_size // 2) * batch_size
-        if start >= half and half > 0:
-            warnings.warn(
-                f"MSER cut {start} of {stop} frames, the most it may: the run may not have reached a "
-                "steady state, or the window is too short",
-                SteadyStateWarning,
-                stacklevel=2,
-            )
+        for name, (_, best, d_max) in (("kinetic energy", ke_cut), ("theta", th_cut)):
+            if best == d_max:
+                warnings.warn(
+                    f"the {name} series is still drifting at the middle of the {stop} frames (MSER would "
+                    "cut the most it may): the run may not have reached a steady state, or is too short",
+                    SteadyStateWarning,
+                    stacklevel=2,
+                )
     else:
         start_ke = start_th = None
         start = int(start)
