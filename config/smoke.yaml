@@ -1,11 +1,8 @@
 # The smoke campaign (make smoke, and the tests): the smoke drum (H = 10 d,
-# about 350 grains) at three rotation rates, shortened. It checks that every
+# about 350 grains) at three rotation rates. It checks that every
 # step runs; H = 10 d is too small to trust the fitted creep length.
 campaign:
   name: smoke
-  set:
-    phases.transient: {seconds: 0.8}
-    phases.average: {seconds: 0.6}
   groups:
     - scene: smoke
       label: h10

@@ -162,10 +162,11 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
     Parameters
     ----------
     campaign : mapping
-        The ``campaign`` block of ``config/config.yaml``: ``name`` and
-        ``groups``, each group with ``scene``, optional ``label``, ``set``
-        (dotted scene fields fixed for the group) and ``sweep`` (dotted scene
-        fields mapped to lists of values; every combination is a case).
+        The ``campaign`` block of ``config/config.yaml``: ``name``, optional
+        ``set`` (dotted scene fields fixed for every group) and ``groups``,
+        each group with ``scene``, optional ``label``, ``set`` (dotted scene
+        fields fixed for the group, over the campaign's) and ``sweep`` (dotted
+        scene fields mapped to lists of values; every combination is a case).
     base_dir : path-like
         Folder that relative scene paths start from.
 
@@ -191,7 +192,7 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
         path = scene_file(group["scene"], base_dir)
         base = load_scene(path).to_dict()
         label = group.get("label", path.stem)
-        fixed = dict(group.get("set", {}))
+        fixed = {**campaign.get("set", {}), **group.get("set", {})}
         sweep = dict(group.get("sweep", {}))
         keys = list(sweep)
         for values in itertools.product(*(sweep[k] for k in keys)) if keys else [()]:

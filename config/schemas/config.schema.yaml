@@ -14,7 +14,7 @@ $defs:
     description: scene fields by dotted name, e.g. drum.omega or phases.average
     type: object
     propertyNames:
-      pattern: "^[a-z_]+(\\.[a-z_]+)+$"
+      pattern: "^[a-z_][a-z0-9_]*(\\.[a-z_][a-z0-9_]*)+$"
 
 properties:
   campaign:

@@ -69,3 +69,15 @@ BENCHMARKED_PER_CASE = (
     "plot_case",
 )
 """Per-case rules with a benchmark file, whose costs the report tabulates."""
+
+
+# Seconds of work each: on a cluster they run on the submitting host.
+localrules:
+    all,
+    render_deck,
+    fit_profile,
+    fit_campaign,
+    plot_case,
+    plot_campaign,
+    tabulate_cost,
+    paper_figure,

@@ -1,0 +1,142 @@
+"""drumflow.campaign: the case table from a config, and the campaign fits on profiles with known answers."""
+
+import json
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+from numpy.testing import assert_allclose
+
+from dem_cases.errors import SceneError
+from drumflow.campaign import (
+    CampaignError,
+    apply_overrides,
+    cost_table,
+    expand_campaign,
+    fit_campaign_cases,
+    fit_case,
+    load_case_fits,
+)
+from model import flowing_layer_thickness, velocity_profile
+
+
+def test_a_sweep_gives_one_named_case_per_combination():
+    campaign = {"name": "c", "set": {}, "groups": [
+        {"scene": "smoke", "label": "h10", "set": {"grains.restitution": 0.5},
+         "sweep": {"drum.omega": [0.02, 0.03], "drum.radius": [10.0, 12.0]}},
+    ]}
+    cases = expand_campaign(campaign)
+    assert [c.name for c in cases] == [
+        "c_h10_omega0.02_radius10", "c_h10_omega0.02_radius12", "c_h10_omega0.03_radius10", "c_h10_omega0.03_radius12",
+    ]
+    assert cases[3].scene.drum.omega == 0.03 and cases[3].scene.drum.radius == 12.0
+    assert all(c.scene.grains.restitution == 0.5 for c in cases)
+
+
+def test_campaign_set_applies_to_every_group_and_a_group_overrides_it():
+    campaign = {"name": "c", "set": {"grains.restitution": 0.5}, "groups": [
+        {"scene": "smoke", "label": "a"},
+        {"scene": "smoke", "label": "b", "set": {"grains.restitution": 0.7}},
+    ]}
+    restitution = {c.name: c.scene.grains.restitution for c in expand_campaign(campaign)}
+    assert restitution == {"c_a": 0.5, "c_b": 0.7}
+
+
+def test_without_a_sweep_a_group_is_one_case():
+    cases = expand_campaign({"name": "c", "groups": [{"scene": "default"}]})
+    assert [c.name for c in cases] == ["c_default"]
+
+
+def test_two_groups_with_the_same_names_are_refused():
+    group = {"scene": "smoke", "sweep": {"drum.omega": [0.02]}}
+    with pytest.raises(CampaignError, match="c_smoke_omega0.02.*label"):
+        expand_campaign({"name": "c", "groups": [group, group]})
+
+
+def test_a_bad_scene_value_names_the_case_and_the_field():
+    with pytest.raises(SceneError, match=r"case c_smoke_omega-1.*drum\.omega=-1"):
+        expand_campaign({"name": "c", "groups": [{"scene": "smoke", "sweep": {"drum.omega": [-1]}}]})
+
+
+def test_overrides_set_nested_fields_and_refuse_to_pass_through_a_value():
+    data = {"drum": {"omega": 0.01}, "seed": 1}
+    assert apply_overrides(data, {"phases.average": {"seconds": 2.0}})["phases"] == {"average": {"seconds": 2.0}}
+    assert data == {"drum": {"omega": 0.01}, "seed": 1}
+    with pytest.raises(CampaignError, match="'seed.value' passes through 'seed'"):
+        apply_overrides(data, {"seed.value": 3})
+
+
+GAMMA0, LAM, H = 0.5, 2.0, 20.0
+PHI_M, P = math.radians(30.0), 5.0
+OMEGAS = (0.01, 0.02, 0.03)
+
+
+def _write_case(folder, omega):
+    """A profile CSV and sidecar of Eq. 11 with R from Eq. 17, and theta on Eq. 14."""
+    z = np.arange(-H + 0.25, 0.0, 0.5)
+    R = flowing_layer_thickness(H=H, omega=omega, gamma0=GAMMA0)
+    v = velocity_profile(z, gamma0=GAMMA0, lam=LAM, R=R)
+    folder.mkdir(parents=True)
+    table = pd.DataFrame({"z": z, "velocity": v, "velocity_err": 0.02 * v + 1e-4, "volume_fraction": 0.6 + 0 * z,
+                          "volume_fraction_err": 0.01 + 0 * z, "temperature": 1e-3 + 0 * z, "n_samples": 100,
+                          "velocity_rel": v, "velocity_rel_err": 0.02 * v + 1e-4})
+    table.to_csv(folder / "profiles.csv", index=False)
+    sidecar = {"drum_radius": H, "theta_deg": math.degrees(PHI_M + P * omega), "theta_err_deg": 0.2,
+               "bed_omega": omega, "noise_floor": 1e-4}
+    (folder / "profiles.json").write_text(json.dumps(sidecar))
+    return folder / "profiles.csv", R
+
+
+def test_fit_case_recovers_the_profile_parameters(tmp_path):
+    csv, R = _write_case(tmp_path / "a", 0.02)
+    record = fit_case(csv, omega=0.02, wall_margin=1.0)
+    assert record["status"] == "fitted", record["reason"]
+    fit = record["fit"]
+    assert_allclose([fit["gamma0"], fit["lam"], fit["R"]], [GAMMA0, LAM, R], rtol=1e-3)
+    assert_allclose(record["R_eq17"], R, rtol=1e-3)
+    assert record["z_range"][0] >= -H + 1.0
+
+
+def test_the_campaign_fit_recovers_gamma0_lambda_eq14_and_eq17(tmp_path):
+    paths, names = [], []
+    for omega in OMEGAS:
+        name = f"c_omega{omega:g}"
+        csv, _ = _write_case(tmp_path / name, omega)
+        path = tmp_path / f"{name}.json"
+        path.write_text(json.dumps(fit_case(csv, omega=omega, wall_margin=1.0)))
+        paths.append(path)
+        names.append(name)
+    result = fit_campaign_cases(load_case_fits(paths, names), wall_margin=1.0)
+    shared = result["shared"]
+    assert shared["status"] == "fitted", shared["reason"]
+    assert_allclose([shared["gamma0"], shared["lam"]], [GAMMA0, LAM], rtol=1e-3)
+    angle = result["flow_angle"]
+    assert_allclose([angle["phi_M"], angle["p"]], [PHI_M, P], rtol=1e-6)
+    scaling = result["thickness_scaling"]
+    assert_allclose(scaling["slope"], math.sqrt(4.0 / (3.0 * GAMMA0)), rtol=1e-3)
+    assert_allclose(scaling["gamma0_from_slope"], GAMMA0, rtol=2e-3)
+    for row in result["cases"]:
+        assert_allclose(row["R_shared"], row["R_eq17_shared"], rtol=2e-3)
+
+
+def test_a_campaign_too_small_for_eq14_says_why_instead_of_failing(tmp_path):
+    csv, _ = _write_case(tmp_path / "one", 0.02)
+    path = tmp_path / "one.json"
+    path.write_text(json.dumps(fit_case(csv, omega=0.02)))
+    result = fit_campaign_cases(load_case_fits([path], ["one"]))
+    assert result["flow_angle"]["status"] == "failed"
+    assert "at least 3 points" in result["flow_angle"]["reason"]
+    assert result["thickness_scaling"]["status"] == "failed"
+
+
+def test_cost_table_reads_snakemake_benchmarks(tmp_path):
+    header = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+    paths = {}
+    for case, seconds in (("a", 10.0), ("b", 20.0)):
+        path = tmp_path / f"{case}.tsv"
+        path.write_text(header + f"{seconds}\t0:00:10\t100.5\t200\t90\t95\t0\t1\t180\t{2 * seconds}\n")
+        paths[case] = path
+    table = cost_table({"run_liggghts": paths})
+    assert table["cpu_s"].tolist() == [20.0, 40.0]
+    assert table["wall_s"].sum() == 30.0

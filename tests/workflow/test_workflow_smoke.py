@@ -1,0 +1,140 @@
+"""The smoke campaign end to end: killed mid-run and resumed, then its report, checked in Chromium.
+
+One module-scoped run serves every test here: Snakemake is started on the
+smoke campaign, interrupted (SIGINT to its process group, as Ctrl-C does)
+once one case has finished and another is part-way through LIGGGHTS, and
+started again; the second run must finish without recomputing the finished
+case and must resume the interrupted one from its restart file.
+"""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import pytest
+
+from workflow_helpers import CONFIG_DIR, run_snakemake, snakemake_command
+
+pytestmark = [pytest.mark.workflow, pytest.mark.dem]
+
+CONFIG = CONFIG_DIR / "smoke.yaml"
+RULES = ("render_deck", "run_liggghts", "coarse_grain_profiles", "draw_drum", "fit_profile", "plot_case")
+
+
+def _interrupt_mid_run(workdir: Path, timeout: float = 240.0) -> dict:
+    """Start the smoke campaign and interrupt it once a case is done and another one half-way."""
+    command = snakemake_command(workdir, "--cores", "2", "--configfile", str(CONFIG))
+    log = (workdir / "first-run.log").open("w")
+    process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, cwd=workdir)
+    runs = workdir / "results" / "run_liggghts"
+    deadline = time.monotonic() + timeout
+    try:
+        while time.monotonic() < deadline:
+            done = sorted(p.parent.name for p in runs.glob("*/diagnostics.json"))
+            running = [p for p in runs.glob("*") if p.name not in done and len(list(p.glob("restart/drum.*.restart"))) >= 2]
+            if done and running:
+                os.killpg(process.pid, signal.SIGINT)
+                process.wait(timeout=60)
+                return {"done": done, "interrupted": running[0].name,
+                        "mtimes": {c: (runs / c / "diagnostics.json").stat().st_mtime_ns for c in done}}
+            if process.poll() is not None:
+                pytest.fail(f"the first run ended (status {process.returncode}) before it could be interrupted")
+            time.sleep(0.25)
+        pytest.fail("no case was part-way through LIGGGHTS within the time-out")
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+        log.close()
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory):
+    workdir = tmp_path_factory.mktemp("smoke")
+    started = time.monotonic()
+    first = _interrupt_mid_run(workdir)
+    second = run_snakemake(workdir, "--cores", "2", "--configfile", str(CONFIG), timeout=300)
+    (workdir / "second-run.log").write_text(second.stdout)
+    assert second.returncode == 0, second.stdout[-5000:]
+    report = run_snakemake(workdir, "--cores", "2", "--configfile", str(CONFIG), "--report", "results/report.html")
+    assert report.returncode == 0, report.stdout[-3000:]
+    return {"workdir": workdir, "first": first, "second": second.stdout, "seconds": time.monotonic() - started}
+
+
+def test_the_smoke_campaign_finishes_in_under_three_minutes(smoke):
+    assert smoke["seconds"] < 180.0
+
+
+def test_finished_cases_are_not_run_again(smoke):
+    runs = smoke["workdir"] / "results" / "run_liggghts"
+    for case, mtime in smoke["first"]["mtimes"].items():
+        assert (runs / case / "diagnostics.json").stat().st_mtime_ns == mtime
+    assert smoke["second"].count("rule run_liggghts:") == 3 - len(smoke["first"]["done"])
+
+
+def test_the_interrupted_case_resumes_from_its_restart(smoke):
+    case = smoke["first"]["interrupted"]
+    run = smoke["workdir"] / "results" / "run_liggghts" / case
+    assert "resuming from step" in (smoke["workdir"] / "logs" / "run_liggghts" / f"{case}.log").read_text()
+    diagnostics = json.loads((run / "diagnostics.json").read_text())
+    assert diagnostics["resumed_from"], "the run started again from step 0"
+    assert diagnostics["steps_done"] == diagnostics["steps_total"]
+    frames = sorted(run.glob("dumps/drum.*.bin"))
+    steps = sorted(int(p.name.split(".")[1]) for p in frames)
+    assert steps[0] <= diagnostics["resumed_from"][0], "frames written before the interruption were lost"
+
+
+def test_every_case_has_its_outputs_under_results_rule_case(smoke):
+    results = smoke["workdir"] / "results"
+    cases = sorted(p.name for p in (results / "render_deck").iterdir())
+    assert len(cases) == 3
+    for rule in RULES:
+        for case in cases:
+            assert any((results / rule / case).iterdir()), f"results/{rule}/{case} is empty"
+            assert (smoke["workdir"] / "logs" / rule / f"{case}.log").is_file()
+            assert (results / "benchmarks" / rule / f"{case}.tsv").is_file()
+    campaign = json.loads((results / "fit_campaign" / "smoke" / "campaign.json").read_text())
+    assert [row["case"] for row in campaign["cases"]] == cases
+    assert campaign["flow_angle"]["status"] == "fitted"
+
+
+def test_the_report_is_self_contained_and_holds_every_figure(smoke):
+    report = (smoke["workdir"] / "results" / "report.html").read_text()
+    assert "src=\"http" not in report and "href=\"http" not in report.replace('href="https://snakemake', "")
+    for case in sorted(p.name for p in (smoke["workdir"] / "results" / "render_deck").iterdir()):
+        assert case in report
+    for label in ("velocity profile", "volume fraction and temperature", "drum coloured by speed", "diagnostics",
+                  "theta against Omega (Eq. 14)", "R against H Omega^1/2 (Eq. 17)", "fitted parameters",
+                  "CPU seconds per rule", "Fig. 2 theory curves"):
+        assert label in report, label
+
+
+@pytest.fixture(scope="module")
+def chromium():
+    """Debian's chromium, installed here if missing and this is a Debian machine run as root."""
+    exe = shutil.which("chromium")
+    if exe is None and os.geteuid() == 0 and shutil.which("apt-get"):
+        env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
+        subprocess.run(["apt-get", "update"], capture_output=True, check=False)
+        subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "chromium"], capture_output=True,
+                       check=False, env=env)
+        exe = shutil.which("chromium")
+    if exe is None:
+        pytest.skip("chromium is not installed and could not be installed here (make chromium, as root on Debian)")
+    return exe
+
+
+def test_the_report_shows_its_figures_and_tables_in_chromium(smoke, chromium):
+    from drumflow.report import check_report
+
+    workdir = smoke["workdir"]
+    case = sorted(p.name for p in (workdir / "results" / "render_deck").iterdir())[-1]
+    seen = check_report(workdir / "results" / "report.html", workdir / "results", case=case, chromium=chromium)
+    assert seen["case"]["images"] and seen["campaign-theta"]["images"]
+    assert seen["campaign-parameters"]["frames"] and seen["case-diagnostics"]["frames"]
+    for view in ("landing", "case", "campaign-parameters"):
+        assert (workdir / "results" / f"report-{view}.png").stat().st_size > 10_000
