@@ -638,18 +638,30 @@ def _profiles_from_records(records, used, window: SteadyWindow, kernel, geometry
         blocks = np.array_split(np.arange(n_used), nb)
         block_vol = np.stack([vol[idx].sum(axis=0) for idx in blocks])
         block_sampled = np.stack([sampled[idx].sum(axis=0) for idx in blocks])
-        rows = np.all(block_vol > 0, axis=0) & np.all(block_sampled > 0, axis=0)
-        if not np.any(rows):
-            raise EmptyStripError("no depth bin holds grains in every averaging block")
-        index = np.nonzero(rows)[0]
-        if np.any(np.diff(index) != 1):
-            gap = centers[index[np.nonzero(np.diff(index) != 1)[0][0]] + 1]
+        valid = np.all(block_vol > 0, axis=0) & np.all(block_sampled > 0, axis=0)
+        # The rows are the run of valid bins through the surface: above it
+        # they stop at the first bin that some block leaves empty.
+        surface_bin = int(np.searchsorted(centers, 0.0)) - 1
+        if not np.any(valid[: surface_bin + 1]):
+            raise EmptyStripError("no depth bin below the surface holds grains in every averaging block")
+        top = surface_bin
+        while top >= 0 and not valid[top]:
+            top -= 1
+        while top + 1 < n_bins and valid[top + 1]:
+            top += 1
+        bottom = top
+        while bottom - 1 >= 0 and valid[bottom - 1]:
+            bottom -= 1
+        if np.any(valid[:bottom]):
+            gap = centers[bottom - 1]
             msg = (
                 f"the bin at z = {gap:.3g} d inside the bed holds no grains in some averaging block; "
                 "use a wider strip (--strip-half-width), a wider kernel, or fewer blocks"
             )
             raise EmptyStripError(msg)
-        return rows, index
+        rows = np.zeros(n_bins, dtype=bool)
+        rows[bottom : top + 1] = True
+        return rows, np.arange(bottom, top + 1)
 
     omega_ccw = np.array([r.omega_ccw for r in records])
     args = (kernel, settings, centers, edges, drum_radius, thickness, omega_nominal_ccw, mean_surface)

@@ -81,7 +81,7 @@ class SyntheticDrum:
     nu_flow: float = 0.50
     nu_bed: float = 0.60
     nu_step_depth: float = 3.0
-    temperature_surface: float = 0.02
+    temperature_surface: float = 0.08
     temperature_length: float = 1.5
     bed_omega: float = 0.02
     rotation_sense: int = 1
