@@ -48,8 +48,7 @@ def fill_once(scene_path: Path, workdir: Path) -> tuple[Path, dict]:
     (workdir / "rotate.lmp").write_text("# benchmark: stop after the fill\n")
     for folder in ("dumps", "restart"):
         (workdir / folder).mkdir(exist_ok=True)
-    command = [*liggghts_command(1), "-in", "in.drum", "-var", "nprocs", "1",
-               "-var", "timestep_error", "yes", "-log", "fill.log", "-echo", "none"]
+    command = [*liggghts_command(1), "-in", "in.drum", "-log", "fill.log", "-echo", "none"]
     subprocess.run(command, cwd=workdir, check=True, stdout=subprocess.DEVNULL)
     return workdir, read_run_folder(workdir)["derived"]
 
@@ -67,7 +66,6 @@ def time_variant(workdir: Path, derived: dict, nprocs: int, skin: float, neigh: 
     (workdir / "in.resume").write_text(resume)
     restart = f"restart/drum.{derived['steps']['fill']}.restart"
     command = [*liggghts_command(nprocs), "-in", "in.resume", "-var", "restart_file", restart,
-               "-var", "nprocs", str(nprocs), "-var", "timestep_error", "yes",
                "-log", "bench.log", "-echo", "none"]
     subprocess.run(command, cwd=workdir, check=True, stdout=subprocess.DEVNULL)
     loop = parse_log(workdir / "bench.log").loops[-1]

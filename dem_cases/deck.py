@@ -148,6 +148,7 @@ def _physics(scene: Scene, schedule: Schedule, geometry: _Geometry) -> str:
     wall_speed = geometry.omega * geometry.radius
     lines = [
         "# drumflow: physics shared by the fresh and the resumed run",
+        "variable timestep_error index yes  # the runner passes no with --force",
         *_materials(scene),
         "",
         f"pair_style gran {_contact_model(scene)}",
@@ -236,9 +237,10 @@ def _neighbor(geometry: _Geometry) -> list[str]:
 def _processors(scene: Scene) -> str:
     # Split the domain along the longest axis across the bed: x for a thin
     # drum (y would leave the upper ranks empty), z for a long one.
+    # `*` lets LIGGGHTS put every rank along that axis, however many there are.
     if scene.drum.thickness > 2.0 * scene.drum.radius:
-        return "1 1 ${nprocs}"
-    return "${nprocs} 1 1"
+        return "1 1 *"
+    return "* 1 1"
 
 
 def _fresh_deck(scene: Scene, schedule: Schedule, geometry: _Geometry) -> str:

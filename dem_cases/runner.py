@@ -417,7 +417,6 @@ def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: d
     total = derived["steps"]["total"]
     command = [
         *liggghts_command(nprocs), *deck,
-        "-var", "nprocs", str(nprocs),
         "-var", "timestep_error", "no" if force else "yes",
         "-log", LOG_NAME, "-echo", "none",
     ]
