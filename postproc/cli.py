@@ -96,7 +96,8 @@ def _add_settings(parser: argparse.ArgumentParser) -> None:
     st.add_argument("--spacing", type=_positive, help="spacing of the output depths (default: the kernel width)")
     st.add_argument("--deep-depth", type=_positive, help="grains deeper than this fix the bed rotation (default: half the bed depth)")
     st.add_argument("--wall-clearance", type=float, default=1.5, help="leave grains this close to the wall out of the rotation fit (default 1.5)")
-    st.add_argument("--rotation-fit", choices=ROTATION_FITS, default="normal", help="bed rotation from the velocity normal to the surface (default), or both components")
+    st.add_argument("--rotation-fit", choices=ROTATION_FITS, default="torque",
+                    help="bed rotation from both in-plane velocity components (default), or only those normal to the surface (immune to creep)")
     st.add_argument("--fit-half-length", type=_positive, help="half-length of surface fitted for theta (default: half the drum radius)")
     st.add_argument("--column-width", type=_positive, default=2.0, help="width of the surface-finding columns (default 2)")
     st.add_argument("--surface-reference", choices=SURFACE_REFERENCES, default="frame", help="z from each frame's surface (default) or the window's mean surface")

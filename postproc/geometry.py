@@ -637,8 +637,13 @@ def find_free_surface(
 def fit_bed_rotation(plane: PlaneFrame, selection: np.ndarray, surface: FreeSurface | None = None) -> float:
     r"""Rigid rotation rate of the selected grains about the drum axis.
 
-    With a `surface`, only the velocity components normal to it are fitted
-    (the default in :mod:`postproc.profiles`):
+    Without a `surface` (the default in :mod:`postproc.profiles`), the full
+    least-squares fit of :math:`\mathbf v = \Omega\,\hat{\mathbf a}
+    \times \mathbf r` to the in-plane velocities, weighted by mass:
+
+    .. math:: \Omega = \frac{\sum_i m_i (X_i V_{Y,i} - Y_i V_{X,i})}{\sum_i m_i (X_i^2 + Y_i^2)}
+
+    With a `surface`, only the velocity components normal to it are fitted:
 
     .. math:: \Omega = \frac{\sum_i m_i \sigma_i v_{z,i}}{\sum_i m_i \sigma_i^2},
        \qquad \sigma_i = (\hat{\mathbf a} \times \mathbf r_i) \cdot \mathbf e_z = \mp x_i
@@ -648,11 +653,7 @@ def fit_bed_rotation(plane: PlaneFrame, selection: np.ndarray, surface: FreeSurf
     :math:`\sum m (\hat{\mathbf a}\times\mathbf r)\cdot\mathbf e_x\, c(z) / \sum m r^2`
     to the full fit: the e_x component of a rigid rotation is
     :math:`\Omega (z + z_0)` at every x, the same for all grains at one
-    depth, so it cannot be told apart from creep. Without a surface, the
-    full least-squares fit of :math:`\mathbf v = \Omega\,\hat{\mathbf a}
-    \times \mathbf r` to the in-plane velocities, weighted by mass:
-
-    .. math:: \Omega = \frac{\sum_i m_i (X_i V_{Y,i} - Y_i V_{X,i})}{\sum_i m_i (X_i^2 + Y_i^2)}
+    depth, so it cannot be told apart from creep.
 
     Parameters
     ----------

@@ -78,7 +78,7 @@ CSV_COLUMNS = (
 CSV_EXTRA_COLUMNS = ("velocity_z", "velocity_z_err", "temperature_err", "velocity_rel_nominal", "velocity_rel_nominal_err")
 
 SURFACE_REFERENCES = ("frame", "mean")
-ROTATION_FITS = ("normal", "torque")
+ROTATION_FITS = ("torque", "normal")
 
 # Grains this far beyond the strip edge are kept in pass 1, so that the strip
 # can be re-cut about the window's mean surface.
@@ -119,10 +119,12 @@ class ProfileSettings:
         Override the automatic window (frame indices in time order).
     n_blocks : int or None
         Override the automatic number of blocks.
-    rotation_fit : {"normal", "torque"}
-        Fit the bed rotation to the deep grains' velocity components normal
-        to the surface (immune to creep along it), or to both in-plane
-        components (see :func:`~postproc.geometry.fit_bed_rotation`).
+    rotation_fit : {"torque", "normal"}
+        Fit the bed rotation to both in-plane velocity components of the deep
+        grains (the rigid-body least squares), or only to the components
+        normal to the surface, which creep along it cannot bias (see
+        :func:`~postproc.geometry.fit_bed_rotation` and docs/postproc.md for
+        what each gives on a real drum).
     """
 
     strip_half_width: float = 3.0
@@ -138,7 +140,7 @@ class ProfileSettings:
     start_frame: int | None = None
     stop_frame: int | None = None
     n_blocks: int | None = None
-    rotation_fit: str = "normal"
+    rotation_fit: str = "torque"
 
     def __post_init__(self) -> None:
         positive = ["strip_half_width", "kernel_width", "column_width"]
@@ -448,11 +450,12 @@ def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float) -> dict:
 
     * statistical: the median standard error of ``velocity_rel`` in the rows
       deeper than `deep_depth`;
-    * systematic: the smallest value that :math:`|v_\mathrm{rel}|`, averaged
-      over 3 neighbouring rows, reaches below the surface. Below the creep,
-      the relative velocity stops decaying there, because the bed does not
-      turn exactly rigidly (the grains near the drum wall slip and lag) and
-      because of the noise.
+    * systematic: the smallest RMS of :math:`v_\mathrm{rel}` over a 2 d
+      window (the rows within 1 d of a depth) below the surface. Below the
+      creep the relative velocity stops decaying there, because the bed does
+      not turn exactly rigidly (the grains near the drum wall slip and lag)
+      and because of the noise; the RMS, unlike the value itself, does not
+      vanish where the relative velocity changes sign.
 
     Parameters
     ----------
@@ -475,12 +478,10 @@ def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float) -> dict:
         deep = z <= np.quantile(z, 0.25)
     statistical = float(np.median(err[deep]))
     below = np.nonzero(z < 0)[0]
-    if below.size >= 3:
-        smooth = np.convolve(v[below], np.ones(3) / 3.0, mode="valid")
-        k = int(np.argmin(smooth))
-        systematic, depth = float(smooth[k]), float(z[below][k + 1])
-    else:
-        systematic, depth = float(v.min()), float(z[int(np.argmin(v))])
+    zb, vb = z[below], v[below]
+    window_rms = np.array([np.sqrt(np.mean(vb[np.abs(zb - zc) <= 1.0 + 1e-9] ** 2)) for zc in zb])
+    k = int(np.argmin(window_rms))
+    systematic, depth = float(window_rms[k]), float(zb[k])
     return {"noise_floor": max(statistical, systematic), "statistical": statistical, "systematic": systematic, "depth": depth}
 
 
