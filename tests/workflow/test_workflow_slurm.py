@@ -9,6 +9,7 @@ drum picture go to SLURM as jobs, the cheap rules run locally.
 """
 
 import json
+import re
 import shutil
 import subprocess
 from pathlib import Path
@@ -52,8 +53,6 @@ def test_one_smoke_case_runs_through_slurm_with_mpi_ranks_from_threads(cluster, 
     case = "slurm_h10_omega0.03"
     diagnostics = json.loads((tmp_path / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
     assert diagnostics["nprocs"] == 2, "LIGGGHTS did not get its ranks from the rule's threads"
-    logs = tmp_path / ".snakemake" / "slurm_logs"
-    for rule in SUBMITTED:
-        assert list((logs / f"rule_{rule}").rglob("*.log")), f"{rule} was not submitted to SLURM"
-    assert not (logs / "rule_fit_profile").exists(), "a local rule was submitted"
+    submitted = re.findall(r"has been submitted with SLURM jobid \d+ \(log: \S*/slurm_logs/rule_(\w+)/", result.stdout)
+    assert sorted(submitted) == sorted(SUBMITTED), "exactly LIGGGHTS, the profiles and the picture go to SLURM"
     assert (tmp_path / "results" / "plot_campaign" / "slurm" / "parameters.html").is_file()
