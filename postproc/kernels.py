@@ -23,8 +23,8 @@ Example
 >>> import numpy as np
 >>> k = make_kernel("gaussian", 0.5)
 >>> u = np.linspace(-6, 6, 4801)
->>> float(np.sum(k.volume_density(u, 0.5)) * (u[1] - u[0]))  # = pi/6
-0.5235987755...
+>>> round(float(np.sum(k.volume_density(u, 0.5)) * (u[1] - u[0])), 6)  # pi/6
+0.523599
 """
 
 from __future__ import annotations

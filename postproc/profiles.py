@@ -50,7 +50,7 @@ import numpy as np
 import pandas as pd
 
 from postproc.dumps import DumpFrame, read_dumps, scan_dumps, expand_dump_paths
-from postproc.errors import EmptyStripError, GeometryError, SettingsError
+from postproc.errors import EmptyStripError, SettingsError
 from postproc.geometry import (
     DrumGeometry,
     FreeSurface,
