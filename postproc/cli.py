@@ -220,7 +220,16 @@ def _profiles(args) -> int:
         "dump_last": str(headers[-1].path),
         "atoms": headers[0].natoms,
     }
-    profile = coarse_grain(frames, geometry, settings, frames_total=len(headers), provenance=provenance)
+    total = len(headers)
+    marks = {max(1, round(total * f / 4)) for f in (1, 2, 3)}
+
+    show = not args.quiet and sys.stderr.isatty()  # on a terminal only: a failure stays one line in logs
+
+    def progress(done: int) -> None:
+        if show and done in marks:
+            print(f"postproc: {done}/{total} frames read ({100 * done // total}%)", file=sys.stderr, flush=True)
+
+    profile = coarse_grain(frames, geometry, settings, provenance=provenance, progress=progress)
     csv_path, json_path = profile.write(out)
     if not args.quiet:
         md = profile.metadata

@@ -496,7 +496,6 @@ def coarse_grain(
     frames: Iterable[DumpFrame],
     geometry: DrumGeometry,
     settings: ProfileSettings | None = None,
-    frames_total: int | None = None,
     provenance: dict | None = None,
     progress: Callable[[int], None] | None = None,
 ) -> DepthProfile:
@@ -508,8 +507,6 @@ def coarse_grain(
         In time order (as :func:`~postproc.dumps.read_dumps` yields them).
     geometry : DrumGeometry
     settings : ProfileSettings, optional
-    frames_total : int, optional
-        For progress reports.
     provenance : dict, optional
         Extra entries for the sidecar (reader, files).
     progress : callable, optional
@@ -836,4 +833,4 @@ def coarse_grain_dumps(
     total = len(headers)
     frames = read_dumps(files, reader=resolved, columns=geometry.dump_columns, headers=headers)
     callback = None if progress is None else (lambda k: progress(k, total))
-    return coarse_grain(frames, geometry, settings, frames_total=total, provenance=provenance, progress=callback)
+    return coarse_grain(frames, geometry, settings, provenance=provenance, progress=callback)
