@@ -56,6 +56,7 @@ def plot_snapshot(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.collections import EllipseCollection
+    from matplotlib.patches import Circle
     from matplotlib.colors import LogNorm
 
     from drumflow.io import atomic_open
@@ -102,7 +103,10 @@ def plot_snapshot(
     corners = [(-a, 1.0), (a, 1.0), (a, -depth), (-a, -depth), (-a, 1.0)]
     xs = [origin[0] + u * t[0] + (v) * n[0] for u, v in corners]
     ys = [origin[1] + u * t[1] + (v) * n[1] for u, v in corners]
-    ax.plot(xs, ys, color="C1", lw=1.2, ls="--", label=f"strip |x| <= {a:g} d")
+    (strip_line,) = ax.plot(xs, ys, color="C1", lw=1.2, ls="--", label=f"strip |x| <= {a:g} d")
+    wall = Circle((0.0, 0.0), radius, transform=ax.transData, fill=False, edgecolor="none")
+    ax.add_patch(wall)
+    strip_line.set_clip_path(wall)  # the strip is sampled inside the drum only
     arrow = 0.25 * radius
     ax.annotate("", xy=(origin[0] + arrow * t[0], origin[1] + arrow * t[1]), xytext=tuple(origin),
                 arrowprops=dict(arrowstyle="->", color="C3", lw=1.5))
