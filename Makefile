@@ -40,8 +40,9 @@ chromium:
 slurm-test: $(STAMP)
 	$(BIN)/python -m pytest -m workflow tests/workflow/test_slurm.py -rs
 
+# snakemake --lint may ask only for conda or containers (software comes from Debian and PyPI).
 lint: $(STAMP)
-	$(BIN)/snakemake --lint
+	$(BIN)/python -m pytest -q tests/workflow/test_workflow_lint.py
 	$(BIN)/snakefmt --check Snakefile workflow/
 
 fmt: $(STAMP)
