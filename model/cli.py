@@ -15,9 +15,10 @@ from pathlib import Path
 import numpy as np
 
 from drumflow.io import atomic_open, write_json
-from model.equations import flow_angle, flowing_layer_thickness, velocity_profile
+from model.equations import _drum_term, flow_angle, flowing_layer_thickness, velocity_profile
 from model.errors import ModelError, ParameterError, ProfileFormatError, UsageError
 from model.fitting import MIN_POINTS, fit_profile
+from model.regimes import resolved_depths
 
 #: Columns of the postproc profile CSV, in their order; more may follow.
 PROFILE_COLUMNS = (
@@ -66,6 +67,9 @@ def build_parser():
     fit.add_argument("--H", type=float, help="drum radius in grain diameters (default: 'drum_radius' of the sidecar)")
     fit.add_argument("--form", choices=("asymptotic", "full"), default="asymptotic", help="profile form (default: asymptotic, the paper's Eqs. 11/16)")
     fit.add_argument("--frame", choices=("bed", "lab"), default="bed", help=FRAME_HELP)
+    fit.add_argument("--noise-floor", type=float, metavar="V",
+                     help="velocity (sqrt(g d)) below which the creep is not resolved; the fit stops at the first"
+                          " depth where v falls to 3 floors (default: 'noise_floor' of the sidecar; 0 keeps every row)")
     fit.add_argument("-o", "--output", required=True, metavar="FIT.json", help="output JSON, written atomically")
     fit.set_defaults(handler=_run_fit)
 
@@ -159,15 +163,20 @@ def read_profile_csv(path, columns):
                 msg = f"{path}: column {column!r} has {item!r} on line {i + 2}; every value must be finite"
                 raise ProfileFormatError(msg)
         out[column] = values
-    z = out["z"]
-    if z.max() > 0.0:
-        i = int(np.argmax(z))
-        msg = f"{path}: column 'z' has {float(z[i])!r} > 0 on line {i + 2}; z is <= 0 below the free surface"
+    # Rows above the free surface (z > 0: the saltating grains) lie outside
+    # the model's domain and are left out of the fit, not refused.
+    below = out["z"] <= 0.0
+    if np.count_nonzero(below) < MIN_POINTS:
+        msg = (f"{path}: {int(np.count_nonzero(below))} row(s) with z <= 0 below the free surface,"
+               f" a fit needs at least {MIN_POINTS}")
         raise ProfileFormatError(msg)
+    lines = np.flatnonzero(below) + 2
+    out = {column: values[below] for column, values in out.items()}
+    out["rows_above_surface"] = int(np.count_nonzero(~below))
     for column in columns:
         if column.endswith("_err") and not np.all(out[column] > 0.0):
             i = int(np.argmin(out[column]))
-            msg = f"{path}: column {column!r} has {float(out[column][i])!r} on line {i + 2}; error bars must be > 0"
+            msg = f"{path}: column {column!r} has {float(out[column][i])!r} on line {lines[i]}; error bars must be > 0"
             raise ProfileFormatError(msg)
     return out
 
@@ -222,11 +231,29 @@ def _run_fit(args):
         raise UsageError(msg)
     v_col, err_col = FRAME_COLUMNS[args.frame]
     data = read_profile_csv(args.profiles, ("z", v_col, err_col))
+    floor, floor_source = args.noise_floor, "flag" if args.noise_floor is not None else None
+    if floor is None:
+        floor = _sidecar_number(sidecar, sidecar_path, "noise_floor")
+        floor_source = "sidecar" if floor is not None else None
+    rows_below_floor = 0
+    if floor:
+        if floor < 0.0:
+            raise UsageError(f"--noise-floor {floor!r}: allowed: a velocity >= 0 (sqrt(g d))")
+        y = data[v_col] - (_drum_term(data["z"], omega, H) if args.frame == "lab" else 0.0)
+        keep = resolved_depths(data["z"], y, data[err_col], noise_floor=floor)
+        rows_below_floor = int(np.count_nonzero(~keep))
+        if np.count_nonzero(keep) < MIN_POINTS:
+            msg = (f"{args.profiles}: only {int(np.count_nonzero(keep))} row(s) resolve the profile above the"
+                   f" noise floor {floor:.3g}; a fit needs {MIN_POINTS} (lower --noise-floor, or 0 to keep all)")
+            raise ProfileFormatError(msg)
+        data = {key: (value[keep] if isinstance(value, np.ndarray) else value) for key, value in data.items()}
     try:
         if args.frame == "lab":
             fit = fit_profile(data["z"], data[v_col], data[err_col], omega=omega, H=H, form=args.form)
         else:
-            fit = fit_profile(data["z"], data[v_col], data[err_col], H=H, form=args.form)
+            # Eq. 11 needs no drum radius; the depth to the wall may exceed H when the
+            # surface lies above the axis, which a bound z >= -H would refuse.
+            fit = fit_profile(data["z"], data[v_col], data[err_col], form=args.form)
     except ModelError as exc:
         raise type(exc)(f"{args.profiles}: {exc}") from None
     equation = "Eq. 16" if args.frame == "lab" else "Eq. 11"
@@ -237,6 +264,11 @@ def _run_fit(args):
         "form": args.form,
         "equation": equation + (" (full form)" if args.form == "full" else ""),
         "velocity_column": v_col,
+        "rows_above_surface": data["rows_above_surface"],
+        "noise_floor": floor,
+        "noise_floor_source": floor_source,
+        "rows_below_noise_floor": rows_below_floor,
+        "z_fit_min": float(data["z"].min()),
         "omega": omega,
         "omega_source": omega_source,
         "H": H,

@@ -24,6 +24,7 @@ __all__ = [
     "classify_regimes",
     "fit_exponential_regime",
     "fit_linear_regime",
+    "resolved_depths",
 ]
 
 #: A point is above the noise when v > SIGNIFICANCE * v_err.
@@ -254,6 +255,47 @@ def _single_exponential_chi2(z, v, v_err):
         return values[i]
     best = minimize_scalar(chi2, bounds=(lo, hi), method="bounded", options={"xatol": 1e-8})
     return min(float(best.fun), values[i])
+
+
+def resolved_depths(z, v, v_err, *, noise_floor):
+    """The depths down to which a profile resolves its creep above a noise floor.
+
+    Parameters
+    ----------
+    z, v, v_err : ndarray of shape (n,)
+        Depths (d), velocities and errors (sqrt(g d)), v without drum term.
+    noise_floor : float
+        Velocity (sqrt(g d)) below which the data do not resolve the creep,
+        whatever their statistical errors say: in DEM, what subtracting the
+        measured rotation of a bed that is not quite rigid leaves behind.
+
+    Returns
+    -------
+    mask : ndarray of bool, shape (n,)
+        True for the points at or above the first depth, below the velocity
+        maximum, where v falls to SIGNIFICANCE times the larger of its error
+        and the floor. Deeper points (the floor, and any rise of v next to the
+        drum wall, where grains slip against it) are False.
+
+    Examples
+    --------
+    >>> z = np.array([-6.0, -5.0, -4.0, -3.0, -2.0, -1.0])
+    >>> v = np.array([5e-3, 1e-4, 1e-3, 1e-2, 0.1, 0.5])
+    >>> resolved_depths(z, v, np.full(6, 1e-5), noise_floor=2e-4).tolist()
+    [False, False, True, True, True, True]
+    """
+    z, v, v_err = (np.asarray(a, dtype=float) for a in (z, v, v_err))
+    if not (noise_floor >= 0.0 and math.isfinite(noise_floor)):
+        msg = f"noise_floor={noise_floor!r} must be a finite number >= 0 (sqrt(g d))"
+        raise ValueError(msg)
+    order = np.argsort(z)[::-1]  # from the top down
+    peak = int(np.argmax(v[order]))
+    threshold = SIGNIFICANCE * np.maximum(v_err[order], noise_floor)
+    unresolved = np.flatnonzero(v[order][peak:] <= threshold[peak:])
+    mask = np.ones(z.size, dtype=bool)
+    if unresolved.size:
+        mask[order[peak + unresolved[0]:]] = False
+    return mask
 
 
 def classify_regimes(z, v, v_err, *, R, lam, chi2_model, dof_model):

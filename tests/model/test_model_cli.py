@@ -140,6 +140,36 @@ def _break(path, column, line, value):
     path.write_text("\n".join(rows) + "\n")
 
 
+def _lift_above_surface(path, keep):
+    """Move all but `keep` rows of a profile above the free surface (z > 0)."""
+    rows = path.read_text().splitlines()
+    header = rows[0].split(",")
+    for line in range(keep + 1, len(rows)):
+        cells = rows[line].split(",")
+        cells[header.index("z")] = "0.5"
+        rows[line] = ",".join(cells)
+    path.write_text("\n".join(rows) + "\n")
+
+
+def test_rows_above_the_surface_are_left_out(tmp_path, capsys):
+    csv = _write_profiles(tmp_path / "p.csv")
+    full = tmp_path / "full.json"
+    assert _run(["fit", str(csv), "-o", str(full)], capsys)[0] == 0
+    rows = csv.read_text().splitlines()
+    header = rows[0].split(",")
+    above = []
+    for k in range(3):  # saltating grains: zero velocity error is allowed up there
+        cells = ["0"] * len(header)
+        cells[header.index("z")] = repr(0.5 * (k + 1))
+        above.append(",".join(cells))
+    csv.write_text("\n".join([rows[0], *above, *rows[1:]]) + "\n")
+    lifted = tmp_path / "lifted.json"
+    assert _run(["fit", str(csv), "-o", str(lifted)], capsys)[0] == 0
+    a, b = json.loads(full.read_text()), json.loads(lifted.read_text())
+    assert b["rows_above_surface"] == 3 and a["rows_above_surface"] == 0
+    assert b["gamma0"] == a["gamma0"] and b["R"] == a["R"]
+
+
 @pytest.mark.parametrize(
     ("damage", "pattern"),
     [
@@ -148,7 +178,7 @@ def _break(path, column, line, value):
         (lambda p: _break(p, "velocity_rel", 7, "nan"), r"column 'velocity_rel' has 'nan' on line 7"),
         (lambda p: _break(p, "z", 3, ""), r"column 'z' has a non-numeric value '\(empty\)' on line 3"),
         (lambda p: _break(p, "velocity_rel_err", 4, "0"), r"column 'velocity_rel_err' has 0\.0 on line 4"),
-        (lambda p: _break(p, "z", 2, "1.5"), r"column 'z' has 1\.5 > 0 on line 2"),
+        (lambda p: _lift_above_surface(p, keep=3), r"3 row\(s\) with z <= 0 below the free surface"),
         (lambda p: _write_profiles(p, rows=4), r"4 data row\(s\), a fit needs at least 6"),
         (lambda p: p.write_text(""), r"empty file"),
         (lambda p: p.with_suffix(".json").write_text("{not json"), r"p\.json: not readable as JSON"),
@@ -224,3 +254,26 @@ def test_python_dash_m_model(tmp_path):
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
     assert json.loads(out.read_text())["converged"] is True
     assert velocity_profile(0.0, gamma0=1.0, lam=1.0, R=1.0) == 1.5  # the package imports without side effects
+
+
+def test_noise_floor_stops_the_fit_where_the_creep_reaches_it(tmp_path, capsys):
+    # A profile whose deep rows rise again above the floor (grains slipping at
+    # the drum wall): the fit must stop at the first row that reaches the floor.
+    csv = _write_profiles(tmp_path / "p.csv", sidecar=False)
+    rows = csv.read_text().splitlines()
+    header = rows[0].split(",")
+    zs = [float(r.split(",")[header.index("z")]) for r in rows[1:]]
+    deep = [f"{z!r},-0.3,1e-4,0.6,0.01,0.01,400,{5e-3!r},1e-4,0" for z in (min(zs) - 3.0, min(zs) - 2.0, min(zs) - 1.0)]
+    floor_row = f"{min(zs) - 0.5!r},-0.3,1e-4,0.6,0.01,0.01,400,1e-5,1e-4,0"
+    csv.write_text("\n".join([rows[0], *deep, floor_row, *rows[1:]]) + "\n")
+    sidecar = csv.with_suffix(".json")
+    sidecar.write_text(json.dumps({"noise_floor": 1e-5}))
+    out = tmp_path / "fit.json"
+    assert _run(["fit", str(csv), "-o", str(out)], capsys)[0] == 0
+    fit = json.loads(out.read_text())
+    assert fit["noise_floor"] == 1e-5 and fit["noise_floor_source"] == "sidecar"
+    assert fit["z_fit_min"] > min(zs) - 0.5
+    assert fit["rows_below_noise_floor"] >= 4
+    off = tmp_path / "off.json"
+    assert _run(["fit", str(csv), "--noise-floor", "0", "-o", str(off)], capsys)[0] == 0
+    assert json.loads(off.read_text())["rows_below_noise_floor"] == 0
