@@ -191,7 +191,9 @@ def liggghts_command(nprocs: int) -> list[str]:
     command = [mpirun, "-np", str(nprocs)]
     if os.geteuid() == 0:
         command.append("--allow-run-as-root")
-    if nprocs > (os.cpu_count() or 1):
+    # Open MPI counts a SLURM task, not its CPUs, as one slot: a job of one
+    # task with N CPUs must let mpirun start N ranks in it.
+    if nprocs > (os.cpu_count() or 1) or "SLURM_JOB_ID" in os.environ:
         command.append("--oversubscribe")
     return [*command, *prefix, exe]
 

@@ -34,7 +34,7 @@ import pandas as pd
 from dem_cases.errors import SceneError
 from dem_cases.spec import SCENES_DIR, Scene, load_scene, parse_scene
 from drumflow.errors import DrumflowError
-from model import ModelError, fit_campaign, fit_flow_angle, fit_profile, flowing_layer_thickness
+from model import ModelError, fit_campaign, fit_flow_angle, fit_profile, flowing_layer_thickness, resolved_depths
 
 __all__ = [
     "Case",
@@ -281,6 +281,14 @@ def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, fo
     table, sidecar = _read_profiles(csv_path)
     H = float(sidecar["drum_radius"])
     rows = fit_rows(table, H, wall_margin)
+    floor = sidecar.get("noise_floor")
+    below_floor = 0
+    if floor and rows.any():
+        # Stop where the creep first reaches the noise floor (as `python -m model fit` does).
+        resolved = resolved_depths(table["z"].to_numpy(float)[rows], table["velocity_rel"].to_numpy(float)[rows],
+                                   table["velocity_rel_err"].to_numpy(float)[rows], noise_floor=float(floor))
+        below_floor = int(np.count_nonzero(~resolved))
+        rows[np.flatnonzero(rows)[~resolved]] = False
     z = table["z"].to_numpy(float)[rows]
     out = {
         "profiles": str(csv_path),
@@ -296,6 +304,7 @@ def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, fo
         "wall_margin": wall_margin,
         "z_range": [float(z.min()), float(z.max())] if z.size else None,
         "n_rows": int(rows.sum()),
+        "rows_below_noise_floor": below_floor,
     }
     try:
         fit = fit_profile(z, table["velocity_rel"].to_numpy(float)[rows],

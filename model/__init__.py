@@ -28,7 +28,7 @@ from model.fitting import (
     fit_flow_angle,
     fit_profile,
 )
-from model.regimes import ExponentialRegime, LinearRegime, Regimes
+from model.regimes import ExponentialRegime, LinearRegime, Regimes, resolved_depths
 
 __all__ = [
     "CampaignFit",
@@ -42,6 +42,7 @@ __all__ = [
     "fit_campaign",
     "fit_flow_angle",
     "fit_profile",
+    "resolved_depths",
     "ModelError",
     "ParameterError",
     "flow_angle",

@@ -3,7 +3,6 @@
 Progress (percentage done, time left) goes both to the terminal and to the log.
 """
 
-import os
 import sys
 from pathlib import Path
 
@@ -23,11 +22,6 @@ class Tee:
     def flush(self):
         pass
 
-
-# A SLURM job of this rule is one task with `threads` CPUs, and Open MPI counts
-# the task, not its CPUs, as its slots: let mpirun start `threads` ranks in it.
-if "SLURM_JOB_ID" in os.environ:
-    os.environ.setdefault("OMPI_MCA_rmaps_base_oversubscribe", "1")
 
 with open(snakemake.log[0], "a") as log:
     run_dir = stage_run_folder(Path(snakemake.input.scene).parent, Path(snakemake.output.diagnostics).parent)
