@@ -71,6 +71,14 @@ properties:
           sets the runtime estimate that a cluster job asks for
         type: number
         exclusiveMinimum: 0
+      grains_per_rank:
+        description: >
+          grains per MPI rank of a LIGGGHTS run (ranks = grains / this,
+          at least 1, at most --cores); below about 3000 grains a second
+          rank gains less than a second case run beside it
+        type: integer
+        minimum: 1
+        default: 3000
 
   coarse_grain:
     description: postproc.profiles.ProfileSettings (lengths in grain diameters)

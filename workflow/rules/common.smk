@@ -41,6 +41,17 @@ def case_omega(wildcards):
     return CASES[wildcards.case].omega
 
 
+def liggghts_ranks(wildcards):
+    """MPI ranks of a case's LIGGGHTS run: one per `dem.grains_per_rank` grains.
+
+    Measured here (benchmarks/dem_throughput.py): 2 ranks run the 1414-grain
+    default drum 1.34 times as fast as 1, and a 5720-grain drum 1.88 times, so
+    a small drum leaves its second core to another case.
+    """
+    count = plan_schedule(CASES[wildcards.case].scene).insertion.particle_count
+    return max(1, math.ceil(count / config["dem"]["grains_per_rank"]))
+
+
 def liggghts_minutes(wildcards, threads):
     """Wall minutes a cluster job asks for: twice the estimate from the case's particle-steps."""
     schedule = plan_schedule(CASES[wildcards.case].scene)

@@ -26,8 +26,9 @@ rule render_deck:
 # dumps/ and restart/ folders beside it must survive a kill: run again, the
 # job resumes LIGGGHTS from the newest restart file and keeps the frames it
 # had already written. Never declare dumps/ or restart/ as outputs.
-# The MPI ranks are the job's threads: capped by --cores locally, and set
-# per cluster job with --set-threads run_liggghts=N (profiles/slurm/).
+# The MPI ranks are the job's threads: one per dem.grains_per_rank grains,
+# capped by --cores locally, and set per cluster job with
+# --set-threads run_liggghts=N (profiles/slurm/).
 rule run_liggghts:
     input:
         scene=rules.render_deck.output.scene,
@@ -37,7 +38,7 @@ rule run_liggghts:
         "logs/run_liggghts/{case}.log",
     benchmark:
         "results/benchmarks/run_liggghts/{case}.tsv"
-    threads: 2
+    threads: liggghts_ranks
     resources:
         mem_mb=2000,
         runtime=liggghts_minutes,
