@@ -39,7 +39,12 @@ def _interrupt_mid_run(workdir: Path, timeout: float = 240.0) -> dict:
             if done and running:
                 os.killpg(process.pid, signal.SIGINT)
                 process.wait(timeout=60)
-                return {"done": done, "interrupted": running[0].name,
+                # Two cases run side by side: one may finish while the interrupt
+                # is on its way, before Snakemake records it (it then reruns it).
+                after = sorted(p.parent.name for p in runs.glob("*/diagnostics.json"))
+                interrupted = [p.name for p in running if p.name not in after]
+                assert interrupted, "every running case finished before the interrupt"
+                return {"done": done, "done_after": after, "interrupted": interrupted[0],
                         "mtimes": {c: (runs / c / "diagnostics.json").stat().st_mtime_ns for c in done}}
             if process.poll() is not None:
                 pytest.fail(f"the first run ended (status {process.returncode}) before it could be interrupted")
@@ -73,7 +78,8 @@ def test_finished_cases_are_not_run_again(smoke):
     runs = smoke["workdir"] / "results" / "run_liggghts"
     for case, mtime in smoke["first"]["mtimes"].items():
         assert (runs / case / "diagnostics.json").stat().st_mtime_ns == mtime
-    assert smoke["second"].count("rule run_liggghts:") == 3 - len(smoke["first"]["done"])
+    reruns = smoke["second"].count("rule run_liggghts:")
+    assert 3 - len(smoke["first"]["done_after"]) <= reruns <= 3 - len(smoke["first"]["done"])
 
 
 def test_the_interrupted_case_resumes_from_its_restart(smoke):
