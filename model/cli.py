@@ -15,23 +15,12 @@ from pathlib import Path
 import numpy as np
 
 from drumflow.io import atomic_open, write_json
+from drumflow.profiles import PROFILE_COLUMNS
 from model.equations import _drum_term, flow_angle, flowing_layer_thickness, velocity_profile
 from model.errors import ModelError, ParameterError, ProfileFormatError, UsageError
 from model.fitting import MIN_POINTS, fit_profile
 from model.regimes import resolved_depths
 
-#: Columns of the postproc profile CSV, in their order; more may follow.
-PROFILE_COLUMNS = (
-    "z",
-    "velocity",
-    "velocity_err",
-    "volume_fraction",
-    "volume_fraction_err",
-    "temperature",
-    "n_samples",
-    "velocity_rel",
-    "velocity_rel_err",
-)
 FRAME_COLUMNS = {"bed": ("velocity_rel", "velocity_rel_err"), "lab": ("velocity", "velocity_err")}
 
 #: The published values behind the theory curves of Fig. 2 (Eqs. 14, 16 and 17).

@@ -49,6 +49,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from drumflow.profiles import PROFILE_COLUMNS
 from postproc.dumps import DumpFrame, read_dumps, scan_dumps, expand_dump_paths
 from postproc.errors import EmptyStripError, SettingsError
 from postproc.geometry import (
@@ -62,18 +63,8 @@ from postproc.geometry import (
 from postproc.kernels import KERNELS, make_kernel, spread_to_bins
 from postproc.steady import SteadyWindow, block_mean, block_ratio, find_steady_window
 
-#: The CSV's leading columns, in this order.
-CSV_COLUMNS = (
-    "z",
-    "velocity",
-    "velocity_err",
-    "volume_fraction",
-    "volume_fraction_err",
-    "temperature",
-    "n_samples",
-    "velocity_rel",
-    "velocity_rel_err",
-)
+#: The CSV's leading columns, in this order (the contract with :mod:`model`).
+CSV_COLUMNS = PROFILE_COLUMNS
 #: Columns that follow them.
 CSV_EXTRA_COLUMNS = ("velocity_z", "velocity_z_err", "temperature_err", "velocity_rel_nominal", "velocity_rel_nominal_err")
 
