@@ -239,12 +239,16 @@ def _read_profiles(csv_path: str | Path) -> tuple[pd.DataFrame, dict]:
     return table, sidecar
 
 
-def fit_rows(table: pd.DataFrame, drum_radius: float, wall_margin: float) -> np.ndarray:
-    """The rows of a profile table that the model describes: inside the bed and clear of the drum wall.
+def fit_rows(table: pd.DataFrame, drum_radius: float, wall_margin: float,
+             noise_floor: float | None = None) -> np.ndarray:
+    """The rows of a profile table that the model describes: inside the bed, clear of the wall, above the floor.
 
     A row is kept when it lies below the free surface (z <= 0), above
     z = -H, more than `wall_margin` above the deepest row (the grains there
-    slip against the wall), and has a positive error bar.
+    slip against the wall) and has a positive error bar; with a
+    `noise_floor`, the rows from the first depth where the creep falls to
+    it are left out too (:func:`model.resolved_depths`, as ``python -m model
+    fit`` does).
 
     Returns
     -------
@@ -252,10 +256,17 @@ def fit_rows(table: pd.DataFrame, drum_radius: float, wall_margin: float) -> np.
     """
     z = table["z"].to_numpy(float)
     err = table["velocity_rel_err"].to_numpy(float)
-    return (z <= 0.0) & (z > -drum_radius) & (z >= z.min() + wall_margin) & np.isfinite(err) & (err > 0.0)
+    rows = (z <= 0.0) & (z > -drum_radius) & (z >= z.min() + wall_margin) & np.isfinite(err) & (err > 0.0)
+    if noise_floor and rows.any():
+        kept = np.flatnonzero(rows)
+        resolved = resolved_depths(z[kept], table["velocity_rel"].to_numpy(float)[kept], err[kept],
+                                   noise_floor=float(noise_floor))
+        rows[kept[~resolved]] = False
+    return rows
 
 
-def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, form: str = "asymptotic") -> dict:
+def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, form: str = "asymptotic",
+             restitution: float | None = None) -> dict:
     """Fit Eq. 11 to the bed-frame velocity of one case.
 
     Parameters
@@ -268,6 +279,9 @@ def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, fo
     wall_margin : float
         Depth (d) above the deepest row left out of the fit.
     form : {"asymptotic", "full"}
+    restitution : float, optional
+        The case's coefficient of restitution, recorded for the campaign's
+        verdict on whether gamma0 depends on it.
 
     Returns
     -------
@@ -280,19 +294,13 @@ def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, fo
     """
     table, sidecar = _read_profiles(csv_path)
     H = float(sidecar["drum_radius"])
-    rows = fit_rows(table, H, wall_margin)
-    floor = sidecar.get("noise_floor")
-    below_floor = 0
-    if floor and rows.any():
-        # Stop where the creep first reaches the noise floor (as `python -m model fit` does).
-        resolved = resolved_depths(table["z"].to_numpy(float)[rows], table["velocity_rel"].to_numpy(float)[rows],
-                                   table["velocity_rel_err"].to_numpy(float)[rows], noise_floor=float(floor))
-        below_floor = int(np.count_nonzero(~resolved))
-        rows[np.flatnonzero(rows)[~resolved]] = False
+    rows = fit_rows(table, H, wall_margin, sidecar.get("noise_floor"))
+    below_floor = int(fit_rows(table, H, wall_margin).sum() - rows.sum())
     z = table["z"].to_numpy(float)[rows]
     out = {
         "profiles": str(csv_path),
         "omega": float(omega),
+        "restitution": restitution,
         "H": H,
         "theta_deg": sidecar.get("theta_deg"),
         "theta_err_deg": sidecar.get("theta_err_deg"),
@@ -337,8 +345,8 @@ def load_case_fits(fit_paths: Sequence[str | Path], names: Sequence[str]) -> lis
 def _shared_fit(records: list[dict], wall_margin: float, form: str) -> dict:
     profiles = []
     for record in records:
-        table, _ = _read_profiles(record["profiles"])
-        rows = fit_rows(table, record["H"], wall_margin)
+        table, sidecar = _read_profiles(record["profiles"])
+        rows = fit_rows(table, record["H"], wall_margin, sidecar.get("noise_floor"))
         if rows.sum() < 6:
             continue
         profiles.append({
@@ -433,8 +441,17 @@ def fit_campaign_cases(records: list[dict], *, wall_margin: float = 1.5, form: s
             "theta_err_deg": r.get("theta_err_deg"), "status": r["status"], "reason": r.get("reason"),
             "gamma0": fit.get("gamma0"), "gamma0_err": fit.get("gamma0_err"), "lam": fit.get("lam"),
             "lam_err": fit.get("lam_err"), "R": fit.get("R"), "R_err": fit.get("R_err"),
-            "chi2_red": fit.get("chi2_red"),
+            "chi2_red": fit.get("chi2_red"), "restitution": r.get("restitution"),
         }
+        regimes = fit.get("regimes") or {}
+        exponential, linear = regimes.get("exponential") or {}, regimes.get("linear") or {}
+        row.update({
+            "decay_length": exponential.get("decay_length"), "decay_length_err": exponential.get("decay_length_err"),
+            "creep_decades": exponential.get("decades"), "creep_r2": exponential.get("r2"),
+            "creep_reason": regimes.get("exponential_reason"),
+            "slope": linear.get("slope"), "slope_err": linear.get("slope_err"), "linear_r2": linear.get("r2"),
+            "linear_reason": regimes.get("linear_reason"),
+        })
         shared_row = R_shared.get(r["case"])
         row["R_shared"] = None if shared_row is None else shared_row["R"]
         row["R_shared_err"] = None if shared_row is None else shared_row["R_err"]
@@ -445,7 +462,7 @@ def fit_campaign_cases(records: list[dict], *, wall_margin: float = 1.5, form: s
             except ModelError:
                 row["R_eq17_shared"] = None
         rows.append(row)
-    return {
+    result = {
         "cases": rows,
         "shared": shared,
         "flow_angle": _flow_angle_fit(records),
@@ -453,6 +470,136 @@ def fit_campaign_cases(records: list[dict], *, wall_margin: float = 1.5, form: s
         "form": form,
         "wall_margin": wall_margin,
     }
+    result["verdicts"] = judge_claims(result)
+    return result
+
+
+# --- verdicts -----------------------------------------------------------------------------
+
+CREEP_MIN_DECADES = 2.0
+"""A case shows the exponential creep when its log-linear fit spans this many decades..."""
+CREEP_MIN_R2 = 0.98
+"""...with at least this r^2 of ln v against z."""
+LINEAR_MIN_R2 = 0.99
+"""A case shows the linear flowing layer when its straight-line fit has at least this r^2."""
+TREND_SIGMAS = 3.0
+"""A dependence of gamma0 on R, theta or restitution counts when its trend exceeds this many errors."""
+EQ17_TOLERANCE = 0.2
+"""R agrees with Eq. 17 when the fitted R = c H Omega^(1/2) has c within this fraction of Eq. 17's."""
+
+
+def _verdict(claim: str, verdict: str, evidence: str) -> dict:
+    return {"claim": claim, "verdict": verdict, "evidence": evidence}
+
+
+def _count_verdict(passed: int, total: int) -> str:
+    if total == 0:
+        return "not tested"
+    if passed == total:
+        return "supported"
+    return "not supported" if passed == 0 else "partly supported"
+
+
+def _trend(x: np.ndarray, y: np.ndarray, err: np.ndarray) -> tuple[float, float, float]:
+    """Weighted straight line y = a + b x: (b, error of b, relative change of y over the x range)."""
+    w = 1.0 / err**2
+    xm = np.sum(w * x) / np.sum(w)
+    sxx = np.sum(w * (x - xm) ** 2)
+    b = float(np.sum(w * (x - xm) * y) / sxx)
+    a = float(np.sum(w * y) / np.sum(w) - b * xm)
+    chi2 = float(np.sum(w * (y - a - b * x) ** 2))
+    dof = max(1, x.size - 2)
+    b_err = math.sqrt(max(1.0, chi2 / dof) / sxx)
+    change = b * float(np.ptp(x)) / float(np.average(y, weights=w))
+    return b, b_err, change
+
+
+def _independence(rows: list[dict], key: str, name: str, unit: str) -> dict:
+    claim = f"gamma0 (the slope of the flowing layer) does not depend on {name}"
+    used = [r for r in rows if r.get("slope") is not None and r.get(key) is not None and r["slope_err"]]
+    values = {round(float(r[key]), 9) for r in used}
+    if len(values) < 2:
+        return _verdict(claim, "not tested", f"the campaign has {len(values)} value(s) of {name} with a fitted slope")
+    x = np.array([float(r[key]) for r in used])
+    y = np.array([float(r["slope"]) for r in used])
+    e = np.array([float(r["slope_err"]) for r in used])
+    b, b_err, change = _trend(x, y, e)
+    verdict = "supported" if abs(b) <= TREND_SIGMAS * b_err else "not supported"
+    return _verdict(claim, verdict,
+                    f"slope {y.min():.3g}-{y.max():.3g} over {name} {x.min():.3g}-{x.max():.3g}{unit} ({len(used)} cases);"
+                    f" trend {b:.3g} +- {b_err:.2g} per{unit or ' unit'}, {100 * change:+.0f}% over the range"
+                    f" ({abs(b) / b_err:.1f} errors; the threshold is {TREND_SIGMAS:g})")
+
+
+def judge_claims(result: dict) -> list[dict]:
+    """Verdicts on the model's claims from a campaign's fits.
+
+    Each claim is ``supported``, ``partly supported`` (some cases only),
+    ``not supported`` or ``not tested`` (the campaign cannot tell), with the
+    evidence in numbers. The thresholds are the module constants above.
+
+    Parameters
+    ----------
+    result : dict
+        The output of :func:`fit_campaign_cases` (without ``verdicts``).
+
+    Returns
+    -------
+    list of dict
+        ``claim``, ``verdict`` and ``evidence`` for each claim.
+    """
+    rows = result["cases"]
+    verdicts = []
+    fitted = [r for r in rows if r["status"] == "fitted"]
+
+    creep = [r for r in fitted if (r.get("creep_decades") or 0) >= CREEP_MIN_DECADES and (r.get("creep_r2") or 0) >= CREEP_MIN_R2]
+    lam = result["shared"].get("lam")
+    lengths = [r["decay_length"] for r in fitted if r.get("decay_length")]
+    evidence = (f"{len(creep)} of {len(rows)} cases show >= {CREEP_MIN_DECADES:g} decades with r2 >= {CREEP_MIN_R2:g}")
+    if lengths:
+        evidence += f"; decay lengths {min(lengths):.3g}-{max(lengths):.3g} d"
+        evidence += f" against lambda/2 = {lam / 2:.3g} d of the shared fit" if lam else ""
+    decades = [r["creep_decades"] for r in fitted if r.get("creep_decades")]
+    evidence += f"; {min(decades):.2g}-{max(decades):.2g} decades" if decades else ""
+    verdicts.append(_verdict("the velocity decays exponentially with depth in the static phase",
+                             _count_verdict(len(creep), len(rows)), evidence))
+
+    linear = [r for r in fitted if (r.get("linear_r2") or 0) >= LINEAR_MIN_R2]
+    slopes = [r["slope"] for r in fitted if r.get("slope")]
+    evidence = f"{len(linear)} of {len(rows)} cases with r2 >= {LINEAR_MIN_R2:g}"
+    evidence += f"; slopes {min(slopes):.3g}-{max(slopes):.3g} sqrt(g/d)" if slopes else ""
+    verdicts.append(_verdict("the velocity is linear in the flowing layer",
+                             _count_verdict(len(linear), len(rows)), evidence))
+
+    verdicts.append(_independence(rows, "R", "the layer thickness R", " d"))
+    verdicts.append(_independence(rows, "theta_deg", "the flow angle theta", " deg"))
+    verdicts.append(_independence(rows, "restitution", "the restitution", ""))
+
+    angle = result["flow_angle"]
+    claim = "theta = Phi_M + p Omega (Eq. 14)"
+    omegas = {r["omega"] for r in rows if r.get("theta_deg") is not None}
+    if angle.get("status") != "fitted" or len(omegas) < 3:
+        verdicts.append(_verdict(claim, "not tested", f"{len(omegas)} rotation rate(s) with a flow angle; a line needs 3"))
+    else:
+        chi2 = angle.get("chi2_red")
+        verdict = "supported" if chi2 is not None and chi2 <= 4.0 else "partly supported"
+        verdicts.append(_verdict(claim, verdict,
+                                 f"Phi_M = {angle['phi_M_deg']:.3g} +- {angle['phi_M_err_deg']:.2g} deg, p = {angle['p']:.3g}"
+                                 f" +- {angle['p_err']:.2g} over {len(omegas)} rates; chi2/dof = {chi2:.3g}"
+                                 " (a straight line within its errors when <= 4)"))
+
+    scaling = result["thickness_scaling"]
+    claim = "R = H (4 Omega / 3 gamma0)^(1/2) (Eq. 17)"
+    if scaling.get("status") != "fitted" or scaling.get("slope_eq17") is None:
+        verdicts.append(_verdict(claim, "not tested", str(scaling.get("reason") or "no shared gamma0")))
+    else:
+        ratio = scaling["slope"] / scaling["slope_eq17"]
+        verdict = "supported" if abs(ratio - 1.0) <= EQ17_TOLERANCE else "not supported"
+        verdicts.append(_verdict(claim, verdict,
+                                 f"R = c H Omega^(1/2) with c = {scaling['slope']:.3g} +- {scaling['slope_err']:.2g},"
+                                 f" Eq. 17 with the shared gamma0 says {scaling['slope_eq17']:.3g}"
+                                 f" (ratio {ratio:.2f}; agreement within {100 * EQ17_TOLERANCE:.0f}%)"))
+    return verdicts
 
 
 # --- cost ---------------------------------------------------------------------------------

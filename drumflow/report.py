@@ -305,6 +305,30 @@ def plot_thickness(campaign_json, output) -> None:
     _save(fig, output)
 
 
+VERDICT_COLOURS = {"supported": "#d7f0d7", "partly supported": "#fbeec6", "not supported": "#f6d0d0",
+                   "not tested": "#e8e8e8"}
+
+
+def verdict_table(campaign_json, output) -> None:
+    """The model's claims, each with the campaign's verdict and the numbers behind it."""
+    data = _read_json(campaign_json)
+    rows = []
+    for item in data["verdicts"]:
+        colour = VERDICT_COLOURS.get(item["verdict"], "#ffffff")
+        rows.append([html.escape(item["claim"]),
+                     f'<span style="background:{colour};padding:2px 6px">{html.escape(item["verdict"])}</span>',
+                     html.escape(item["evidence"])])
+    body = _table(rows, ["claim of the model", "verdict", "evidence from this campaign"],
+                  caption="Does the DEM back the model?")
+    body += ("<p>Thresholds (drumflow.campaign): the creep counts as exponential over at least 2 decades with "
+             "r&sup2; &ge; 0.98, the flowing layer as linear with r&sup2; &ge; 0.99; a dependence of the slope on "
+             "R, &theta; or the restitution counts when its fitted trend exceeds 3 standard errors; Eq. 14 holds "
+             "when a straight line fits &theta;(&Omega;) with &chi;&sup2;/dof &le; 4, and Eq. 17 when the fitted "
+             "R = c H &Omega;<sup>1/2</sup> has c within 20% of (4 / 3&gamma;&#775;<sub>0</sub>)<sup>1/2</sup>. "
+             "&ldquo;Not tested&rdquo; means the campaign does not vary what the claim is about.</p>")
+    _write_html(output, "Verdicts", body)
+
+
 def parameter_table(campaign_json, output) -> None:
     """The fitted parameters with their errors, beside the paper's values, and one row per case."""
     data = _read_json(campaign_json)
@@ -541,6 +565,7 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
             steps = [
                 ("case", ["Cases", case], "velocity profile", "images"),
                 ("case-diagnostics", ["Cases", case], "diagnostics", "frames"),
+                ("campaign-verdicts", ["Campaign"], "verdicts on the model's claims", "frames"),
                 ("campaign-parameters", ["Campaign"], "fitted parameters", "frames"),
                 ("campaign-theta", ["Campaign"], "theta against Omega (Eq. 14)", "images"),
                 ("campaign-cost", ["Campaign"], "CPU seconds per rule", "frames"),

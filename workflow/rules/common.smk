@@ -41,6 +41,11 @@ def case_omega(wildcards):
     return CASES[wildcards.case].omega
 
 
+def case_restitution(wildcards):
+    """The case's coefficient of restitution (for the verdict on gamma0's independence of it)."""
+    return CASES[wildcards.case].scene.grains.restitution
+
+
 def liggghts_ranks(wildcards):
     """MPI ranks of a case's LIGGGHTS run: one per `dem.grains_per_rank` grains.
 

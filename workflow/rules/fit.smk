@@ -18,6 +18,7 @@ rule fit_profile:
         runtime=10,
     params:
         omega=case_omega,
+        restitution=case_restitution,
         form=lookup(dpath="fit/form", within=config),
         wall_margin=lookup(dpath="fit/wall_margin", within=config),
     script:

@@ -71,6 +71,12 @@ rule plot_campaign:
             category="Campaign",
             labels={"figure": "fitted parameters"},
         ),
+        verdicts=report(
+            "results/plot_campaign/{campaign}/verdicts.html",
+            caption="../report/verdicts.rst",
+            category="Campaign",
+            labels={"figure": "verdicts on the model's claims"},
+        ),
     log:
         "logs/plot_campaign/{campaign}.log",
     threads: 1

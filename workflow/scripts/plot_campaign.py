@@ -1,4 +1,4 @@
-"""Glue: the campaign figures and parameter table of the report (drumflow.report)."""
+"""Glue: the campaign figures, parameter table and verdicts of the report (drumflow.report)."""
 
 import sys
 
@@ -8,3 +8,4 @@ sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long
 report.plot_flow_angle(snakemake.input.campaign, snakemake.output.theta)
 report.plot_thickness(snakemake.input.campaign, snakemake.output.thickness)
 report.parameter_table(snakemake.input.campaign, snakemake.output.parameters)
+report.verdict_table(snakemake.input.campaign, snakemake.output.verdicts)
