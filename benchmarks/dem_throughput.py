@@ -8,7 +8,7 @@ deck's setting and writes every timing to a CSV.
 Usage::
 
     .venv/bin/python benchmarks/dem_throughput.py [--scene dem_cases/scenes/default.yaml]
-        [--steps 20000] [--repeats 3] [-o benchmarks/results/dem_throughput.csv]
+        [--steps 20000] [--repeats 3] [--only-deck] [-o benchmarks/results/dem_throughput.csv]
 
 The machine is shared and noisy: compare medians and ratios, not single runs.
 """
@@ -77,6 +77,8 @@ def main(argv=None) -> int:
     parser.add_argument("--scene", type=Path, default=HERE.parent / "dem_cases/scenes/default.yaml")
     parser.add_argument("--steps", type=int, default=20000, help="rotating steps per timing")
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--only-deck", action="store_true",
+                        help="time only the deck's own settings on 1 and 2 processes (for big drums)")
     parser.add_argument("-o", "--output", type=Path, default=HERE / "results/dem_throughput.csv")
     args = parser.parse_args(argv)
 
@@ -87,9 +89,10 @@ def main(argv=None) -> int:
         (workdir / "rotate.turning").write_text((Path(tmp) / "pristine" / "rotate.lmp").read_text())
         (workdir / "in.resume.orig").write_text((Path(tmp) / "pristine" / "in.resume").read_text())
         time_variant(workdir, derived, 1, NEIGHBOR_SKIN, "", args.steps // 4)  # warm the caches
+        variants = [v for v in VARIANTS if v[0] == "deck"] if args.only_deck else VARIANTS
         rows = []
         for repeat in range(args.repeats):
-            for label, nprocs, skin, neigh in VARIANTS:
+            for label, nprocs, skin, neigh in variants:
                 rate = time_variant(workdir, derived, nprocs, skin, neigh, args.steps)
                 rows.append({"variant": label, "nprocs": nprocs, "skin_d": skin, "repeat": repeat,
                              "atoms": derived["particle_count"], "steps": args.steps,
@@ -111,7 +114,7 @@ def main(argv=None) -> int:
     print(f"\n{args.scene.name}: {derived['particle_count']} grains, {args.steps} rotating steps,"
           f" {args.repeats} repeats; medians")
     print(f"{'variant':24s} {'np':>3s} {'M p-steps/s':>12s} {'vs deck np=1':>13s}")
-    for label, nprocs, _, _ in VARIANTS:
+    for label, nprocs, _, _ in variants:
         value = median(label, nprocs)
         print(f"{label:24s} {nprocs:3d} {value / 1e6:12.2f} {value / base:13.2f}")
     print(f"\nwritten {args.output}")
