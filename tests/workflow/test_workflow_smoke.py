@@ -9,6 +9,7 @@ case and must resume the interrupted one from its restart file.
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -25,26 +26,39 @@ CONFIG = CONFIG_DIR / "smoke.yaml"
 RULES = ("render_deck", "run_liggghts", "coarse_grain_profiles", "draw_drum", "fit_profile", "plot_case")
 
 
+def _finished_runs(log_text: str) -> list[str]:
+    """Cases whose run_liggghts job Snakemake reported finished, from its log."""
+    cases, finished = {}, set()
+    for block in re.split(r"\n(?=\[)", log_text):
+        job = re.search(r"jobid: (\d+)", block)
+        if "rule run_liggghts:" in block and job and "case=" in block:
+            cases[job[1]] = re.search(r"wildcards: case=(\S+)", block)[1]
+        finished.update(re.findall(r"Finished jobid: (\d+) \(Rule: run_liggghts\)", block))
+    return sorted(cases[j] for j in finished if j in cases)
+
+
 def _interrupt_mid_run(workdir: Path, timeout: float = 240.0) -> dict:
-    """Start the smoke campaign and interrupt it once a case is done and another one half-way."""
+    """Start the smoke campaign and interrupt it once a case is done and another one half-way.
+
+    A case counts as done once Snakemake has logged its run_liggghts job as
+    finished: one whose diagnostics.json has just appeared may still be
+    caught by the interrupt and then, rightly, run again.
+    """
     command = snakemake_command(workdir, "--cores", "2", "--configfile", str(CONFIG))
-    log = (workdir / "first-run.log").open("w")
+    log_path = workdir / "first-run.log"
+    log = log_path.open("w")
     process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, cwd=workdir)
     runs = workdir / "results" / "run_liggghts"
     deadline = time.monotonic() + timeout
     try:
         while time.monotonic() < deadline:
-            done = sorted(p.parent.name for p in runs.glob("*/diagnostics.json"))
-            running = [p for p in runs.glob("*") if p.name not in done and len(list(p.glob("restart/drum.*.restart"))) >= 2]
+            done = _finished_runs(log_path.read_text())
+            running = [p for p in runs.glob("*") if p.name not in done and not (p / "diagnostics.json").exists()
+                       and len(list(p.glob("restart/drum.*.restart"))) >= 2]
             if done and running:
                 os.killpg(process.pid, signal.SIGINT)
                 process.wait(timeout=60)
-                # Two cases run side by side: one may finish while the interrupt
-                # is on its way, before Snakemake records it (it then reruns it).
-                after = sorted(p.parent.name for p in runs.glob("*/diagnostics.json"))
-                interrupted = [p.name for p in running if p.name not in after]
-                assert interrupted, "every running case finished before the interrupt"
-                return {"done": done, "done_after": after, "interrupted": interrupted[0],
+                return {"done": done, "interrupted": running[0].name,
                         "mtimes": {c: (runs / c / "diagnostics.json").stat().st_mtime_ns for c in done}}
             if process.poll() is not None:
                 pytest.fail(f"the first run ended (status {process.returncode}) before it could be interrupted")
@@ -78,8 +92,7 @@ def test_finished_cases_are_not_run_again(smoke):
     runs = smoke["workdir"] / "results" / "run_liggghts"
     for case, mtime in smoke["first"]["mtimes"].items():
         assert (runs / case / "diagnostics.json").stat().st_mtime_ns == mtime
-    reruns = smoke["second"].count("rule run_liggghts:")
-    assert 3 - len(smoke["first"]["done_after"]) <= reruns <= 3 - len(smoke["first"]["done"])
+    assert smoke["second"].count("rule run_liggghts:") == 3 - len(smoke["first"]["done"])
 
 
 def test_the_interrupted_case_resumes_from_its_restart(smoke):
