@@ -58,8 +58,12 @@ def _interrupt_mid_run(workdir: Path, timeout: float = 240.0) -> dict:
             if done and running:
                 os.killpg(process.pid, signal.SIGINT)
                 process.wait(timeout=60)
-                return {"done": done, "interrupted": running[0].name,
-                        "mtimes": {c: (runs / c / "diagnostics.json").stat().st_mtime_ns for c in done}}
+                # A running case may still finish while the interrupt is on its way.
+                finished = _finished_runs(log_path.read_text())
+                interrupted = [p.name for p in running if p.name not in finished]
+                assert interrupted, f"every running case finished before the interrupt: {finished}"
+                return {"done": finished, "interrupted": interrupted[0],
+                        "mtimes": {c: (runs / c / "diagnostics.json").stat().st_mtime_ns for c in finished}}
             if process.poll() is not None:
                 pytest.fail(f"the first run ended (status {process.returncode}) before it could be interrupted")
             time.sleep(0.25)
