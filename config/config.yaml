@@ -1,6 +1,8 @@
 # The default campaign (make demo): the default drum (H = 20 d, about 1400
-# grains between rotating frictional end plates) at four rotation rates.
-# About 2 minutes of LIGGGHTS per case on one core.
+# grains between rotating frictional end plates) at four rotation rates with
+# restitution 0.6, and at Omega = 0.02 with restitution 0.3 and 0.9, so that
+# the report can judge whether gamma0 depends on the restitution. About 2
+# minutes of LIGGGHTS per case on one core.
 campaign:
   name: demo
   groups:
@@ -8,6 +10,11 @@ campaign:
       label: h20
       sweep:
         drum.omega: [0.01, 0.02, 0.03, 0.04]    # sqrt(g/d)
+    - scene: default
+      label: h20e
+      sweep:
+        drum.omega: [0.02]
+        grains.restitution: [0.3, 0.9]
 
 dem:
   dump_format: binary

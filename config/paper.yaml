@@ -1,7 +1,7 @@
 # A paper-scale campaign: the drum of Bonamy & Mills' Fig. 2 (H = 75 d,
 # W = 2.33 d, half full of steel beads d = 3 mm with a particle friction
 # angle Phi_m = 10 degrees, tan(10 deg) = 0.176), at four rotation rates in
-# the range of Fig. 2a. About 24,000 grains a case: hours of LIGGGHTS per
+# the range of Fig. 2a. About 20,200 grains a case: hours of LIGGGHTS per
 # case on one core, so run it on a cluster (README: "On a SLURM cluster").
 campaign:
   name: paper

@@ -67,12 +67,18 @@ class Case:
         Scene fields set for this case, as dotted names (``"drum.omega"``).
     scene : Scene
         The validated scene with the overrides applied.
+    series : str
+        The case's rotation-rate series: cases whose scenes differ in Omega
+        alone (or in the seed) share it, and Eq. 14 is fitted per series,
+        since Phi_M and p belong to one drum and one material. Named after
+        its first case, without the Omega part.
     """
 
     name: str
     scene_path: Path
     overrides: dict
     scene: Scene
+    series: str = ""
 
     @property
     def omega(self) -> float:
@@ -156,6 +162,14 @@ def _case_name(prefix: str, point: Mapping[str, Any]) -> str:
     return "_".join(parts).replace("/", "-").replace(" ", "")
 
 
+def _series_key(scene: Scene) -> str:
+    """What a case's scene is apart from its rotation rate and seed, as canonical JSON."""
+    data = scene.to_dict()
+    data.pop("seed", None)
+    data.get("drum", {}).pop("omega", None)
+    return json.dumps(data, sort_keys=True, default=str)
+
+
 def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]:
     """The cases of a campaign config: each group's scene, its fixed fields, and every point of its sweep.
 
@@ -188,6 +202,7 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
     """
     prefix = campaign["name"]
     cases = []
+    series: dict[str, str] = {}
     for index, group in enumerate(campaign["groups"]):
         path = scene_file(group["scene"], base_dir)
         base = load_scene(path).to_dict()
@@ -205,7 +220,9 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
                 scene = parse_scene(data, source=source)
             except SceneError as exc:
                 raise SceneError(f"{exc} [scene {path}]") from None
-            cases.append(Case(name=name, scene_path=path, overrides=overrides, scene=scene))
+            without_omega = {k: v for k, v in point.items() if k != "drum.omega"}
+            label_of_series = series.setdefault(_series_key(scene), _case_name(f"{prefix}_{label}", without_omega))
+            cases.append(Case(name=name, scene_path=path, overrides=overrides, scene=scene, series=label_of_series))
     names = [c.name for c in cases]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
@@ -266,7 +283,7 @@ def fit_rows(table: pd.DataFrame, drum_radius: float, wall_margin: float,
 
 
 def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, form: str = "asymptotic",
-             restitution: float | None = None) -> dict:
+             restitution: float | None = None, series: str | None = None) -> dict:
     """Fit Eq. 11 to the bed-frame velocity of one case.
 
     Parameters
@@ -282,6 +299,9 @@ def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, fo
     restitution : float, optional
         The case's coefficient of restitution, recorded for the campaign's
         verdict on whether gamma0 depends on it.
+    series : str, optional
+        The case's rotation-rate series (:attr:`Case.series`), recorded for
+        the campaign's Eq. 14 fits; cases without one form a single series.
 
     Returns
     -------
@@ -301,6 +321,7 @@ def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, fo
         "profiles": str(csv_path),
         "omega": float(omega),
         "restitution": restitution,
+        "series": series,
         "H": H,
         "theta_deg": sidecar.get("theta_deg"),
         "theta_err_deg": sidecar.get("theta_err_deg"),
@@ -370,16 +391,38 @@ def _shared_fit(records: list[dict], wall_margin: float, form: str) -> dict:
     return out
 
 
+ALL_CASES = "all cases"
+"""The series of cases recorded without one."""
+
+
 def _flow_angle_fit(records: list[dict]) -> dict:
-    points = [r for r in records if r.get("theta_deg") is not None]
-    omega = np.array([r["omega"] for r in points], dtype=float)
-    theta = np.radians([r["theta_deg"] for r in points])
-    err = np.radians([r.get("theta_err_deg") or 0.0 for r in points])
-    try:
-        fit = fit_flow_angle(omega, theta, err if np.all(err > 0.0) else None)
-    except ModelError as exc:
-        return {"status": "failed", "reason": str(exc)}
-    return {"status": "fitted", "reason": None, **fit.to_dict()}
+    """Eq. 14 fitted to each rotation-rate series, the series with the most rates first.
+
+    Phi_M and p belong to one drum and one material (p depends on H through
+    f'(-H)), so a case of another restitution or radius does not go on the
+    same line. The result is the fit of the series with the most rotation
+    rates (ties: the first in the campaign), with its ``series`` named, and
+    ``by_series`` holding every series' fit.
+    """
+    groups: dict[str, list[dict]] = {}
+    for r in records:
+        if r.get("theta_deg") is not None:
+            groups.setdefault(r.get("series") or ALL_CASES, []).append(r)
+    if not groups:
+        return {"status": "failed", "reason": "no case has a flow angle", "series": None, "by_series": {}}
+    by_series = {}
+    for name, points in groups.items():
+        omega = np.array([r["omega"] for r in points], dtype=float)
+        theta = np.radians([r["theta_deg"] for r in points])
+        err = np.radians([r.get("theta_err_deg") or 0.0 for r in points])
+        try:
+            fit = fit_flow_angle(omega, theta, err if np.all(err > 0.0) else None)
+            by_series[name] = {"status": "fitted", "reason": None, **fit.to_dict()}
+        except ModelError as exc:
+            by_series[name] = {"status": "failed", "reason": f"series {name}: {exc}"}
+        by_series[name]["n_rates"] = len(set(omega.tolist()))
+    main = max(by_series, key=lambda name: by_series[name]["n_rates"])
+    return {**by_series[main], "series": main, "by_series": by_series}
 
 
 def _thickness_scaling(records: list[dict], shared: dict) -> dict:
@@ -442,6 +485,7 @@ def fit_campaign_cases(records: list[dict], *, wall_margin: float = 1.5, form: s
             "gamma0": fit.get("gamma0"), "gamma0_err": fit.get("gamma0_err"), "lam": fit.get("lam"),
             "lam_err": fit.get("lam_err"), "R": fit.get("R"), "R_err": fit.get("R_err"),
             "chi2_red": fit.get("chi2_red"), "restitution": r.get("restitution"),
+            "series": r.get("series") or ALL_CASES,
         }
         regimes = fit.get("regimes") or {}
         exponential, linear = regimes.get("exponential") or {}, regimes.get("linear") or {}
@@ -577,16 +621,20 @@ def judge_claims(result: dict) -> list[dict]:
 
     angle = result["flow_angle"]
     claim = "theta = Phi_M + p Omega (Eq. 14)"
-    omegas = {r["omega"] for r in rows if r.get("theta_deg") is not None}
+    omegas = {r["omega"] for r in rows
+              if r.get("theta_deg") is not None and (r.get("series") or ALL_CASES) == (angle.get("series") or ALL_CASES)}
     if angle.get("status") != "fitted" or len(omegas) < 3:
-        verdicts.append(_verdict(claim, "not tested", f"{len(omegas)} rotation rate(s) with a flow angle; a line needs 3"))
+        verdicts.append(_verdict(claim, "not tested",
+                                 f"{len(omegas)} rotation rate(s) with a flow angle in one series; a line needs 3"))
     else:
         chi2 = angle.get("chi2_red")
         verdict = "supported" if chi2 is not None and chi2 <= 4.0 else "partly supported"
+        others = len(angle.get("by_series", {})) - 1
         verdicts.append(_verdict(claim, verdict,
                                  f"Phi_M = {angle['phi_M_deg']:.3g} +- {angle['phi_M_err_deg']:.2g} deg, p = {angle['p']:.3g}"
-                                 f" +- {angle['p_err']:.2g} over {len(omegas)} rates; chi2/dof = {chi2:.3g}"
-                                 " (a straight line within its errors when <= 4)"))
+                                 f" +- {angle['p_err']:.2g} over {len(omegas)} rates of series {angle.get('series') or ALL_CASES};"
+                                 f" chi2/dof = {chi2:.3g} (a straight line within its errors when <= 4)"
+                                 + (f"; {others} other series not on this line" if others else "")))
 
     scaling = result["thickness_scaling"]
     claim = "R = H (4 Omega / 3 gamma0)^(1/2) (Eq. 17)"

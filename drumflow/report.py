@@ -254,16 +254,22 @@ def plot_flow_angle(campaign_json, output) -> None:
     """theta against Omega: the DEM points, this project's Eq. 14 fit and the paper's Fig. 2a line."""
     data = _read_json(campaign_json)
     cases = [c for c in data["cases"] if c.get("theta_deg") is not None]
-    omega = np.array([c["omega"] for c in cases])
-    theta = np.radians([c["theta_deg"] for c in cases])
-    err = np.radians([c.get("theta_err_deg") or 0.0 for c in cases])
-    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
-    ax.errorbar(omega, theta, yerr=err, fmt="o", color="C0", label="DEM (free-surface angle at the centre)")
-    w = np.linspace(0.0, 1.15 * max(omega.max(), 0.004), 200)
     fit = data["flow_angle"]
+    main = fit.get("series")
+    series = sorted({c.get("series") for c in cases}, key=lambda name: (name != main, str(name)))
+    fig, ax = plt.subplots(figsize=(7, 5), constrained_layout=True)
+    for index, name in enumerate(series):
+        members = [c for c in cases if c.get("series") == name]
+        label = "DEM (free-surface angle at the centre)" if len(series) == 1 else f"DEM, series {name}"
+        ax.errorbar([c["omega"] for c in members], np.radians([c["theta_deg"] for c in members]),
+                    yerr=np.radians([c.get("theta_err_deg") or 0.0 for c in members]), fmt="osD^v"[index % 5],
+                    color=f"C{(0, 2, 4, 5, 6)[index % 5]}", label=label)
+    omega_max = max([c["omega"] for c in cases], default=0.0)
+    w = np.linspace(0.0, 1.15 * max(omega_max, 0.004), 200)
     if fit["status"] == "fitted":
         ax.plot(w, flow_angle(w, phi_M=min(max(fit["phi_M"], 1e-6), 1.5), p=max(fit["p"], 0.0)), color="C3",
-                label=rf"fit, Eq. 14: $\Phi_M$={fit['phi_M_deg']:.1f}$\pm${fit['phi_M_err_deg']:.1f}$^\circ$, "
+                label=rf"fit, Eq. 14{'' if len(series) == 1 else f' to {main}'}: "
+                      rf"$\Phi_M$={fit['phi_M_deg']:.1f}$\pm${fit['phi_M_err_deg']:.1f}$^\circ$, "
                       rf"$p$={fit['p']:.3g}$\pm${fit['p_err']:.2g}")
     w_paper = np.linspace(0.0, PAPER_OMEGA_MAX, 50)
     ax.plot(w_paper, flow_angle(w_paper, phi_M=math.radians(PAPER["phi_M_deg"]), p=PAPER["p"]), **PAPER_STYLE,
@@ -337,12 +343,14 @@ def parameter_table(campaign_json, output) -> None:
     def status(part):
         return "" if part["status"] == "fitted" else f"{part['status']}: {html.escape(str(part.get('reason')))}"
 
+    series = f"series {html.escape(str(angle.get('series')))}; " if len(angle.get("by_series", {})) > 1 else ""
+
     rows = [
         ["&gamma;&#775;<sub>0</sub> (&radic;(g/d)), shared", _pm(shared.get("gamma0"), shared.get("gamma0_err")), "0.63", status(shared)],
         ["&lambda; (d), shared", _pm(shared.get("lam"), shared.get("lam_err")), "3.62", status(shared)],
         ["&chi;&sup2;/dof of the shared fit", _number(shared.get("chi2_red")), "", ""],
-        ["&Phi;<sub>M</sub> (deg), Eq. 14", _pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5", status(angle)],
-        ["p (rad per &radic;(g/d)), Eq. 14", _pm(angle.get("p"), angle.get("p_err")), "32.6", status(angle)],
+        ["&Phi;<sub>M</sub> (deg), Eq. 14", _pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5", series + status(angle)],
+        ["p (rad per &radic;(g/d)), Eq. 14", _pm(angle.get("p"), angle.get("p_err")), "32.6", series + status(angle)],
         ["c in R = c H &Omega;<sup>1/2</sup>", _pm(scaling.get("slope"), scaling.get("slope_err")),
          f"{math.sqrt(4 / (3 * PAPER['gamma0'])):.3g} (Eq. 17)", status(scaling)],
         ["&gamma;&#775;<sub>0</sub> = 4 / (3 c&sup2;)", _pm(scaling.get("gamma0_from_slope"), scaling.get("gamma0_from_slope_err")),
@@ -352,12 +360,13 @@ def parameter_table(campaign_json, output) -> None:
     case_rows = []
     for c in data["cases"]:
         case_rows.append([
-            html.escape(c["case"]), _number(c["omega"]), _number(c["H"]), _pm(c.get("theta_deg"), c.get("theta_err_deg")),
+            html.escape(c["case"]), _number(c["omega"]), _number(c["H"]), _number(c.get("restitution")),
+            _pm(c.get("theta_deg"), c.get("theta_err_deg")),
             _pm(c.get("gamma0"), c.get("gamma0_err")), _pm(c.get("lam"), c.get("lam_err")), _pm(c.get("R"), c.get("R_err")),
             _pm(c.get("R_shared"), c.get("R_shared_err")), _number(c.get("R_eq17_shared"), 3), _number(c.get("chi2_red"), 3),
             html.escape(c["status"]),
         ])
-    header = ["case", "&Omega;", "H", "&theta; (deg)", "&gamma;&#775;<sub>0</sub>", "&lambda;", "R (own fit)", "R (shared fit)",
+    header = ["case", "&Omega;", "H", "e", "&theta; (deg)", "&gamma;&#775;<sub>0</sub>", "&lambda;", "R (own fit)", "R (shared fit)",
               "R (Eq. 17)", "&chi;&sup2;/dof", "own fit"]
     body += "<br>" + _table(case_rows, header, caption="Cases")
     body += ("<p>Own fit: Eq. 11 fitted to the case's bed-frame velocity alone. Shared fit: &gamma;&#775;<sub>0</sub> and "

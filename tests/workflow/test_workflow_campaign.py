@@ -34,6 +34,22 @@ def test_a_sweep_gives_one_named_case_per_combination():
     assert all(c.scene.grains.restitution == 0.5 for c in cases)
 
 
+def test_cases_that_differ_in_omega_alone_share_a_series():
+    campaign = {"name": "c", "groups": [
+        {"scene": "smoke", "label": "h10", "sweep": {"drum.omega": [0.02, 0.03], "grains.restitution": [0.3, 0.9]}},
+        {"scene": "smoke", "label": "more", "set": {"grains.restitution": 0.3, "seed": 7},
+         "sweep": {"drum.omega": [0.04]}},
+    ]}
+    series = {c.name: c.series for c in expand_campaign(campaign)}
+    assert series == {
+        "c_h10_omega0.02_restitution0.3": "c_h10_restitution0.3",
+        "c_h10_omega0.02_restitution0.9": "c_h10_restitution0.9",
+        "c_h10_omega0.03_restitution0.3": "c_h10_restitution0.3",
+        "c_h10_omega0.03_restitution0.9": "c_h10_restitution0.9",
+        "c_more_omega0.04": "c_h10_restitution0.3",   # the same drum and grains, another seed
+    }
+
+
 def test_campaign_set_applies_to_every_group_and_a_group_overrides_it():
     campaign = {"name": "c", "set": {"grains.restitution": 0.5}, "groups": [
         {"scene": "smoke", "label": "a"},
@@ -72,7 +88,7 @@ PHI_M, P = math.radians(30.0), 5.0
 OMEGAS = (0.01, 0.02, 0.03)
 
 
-def _write_case(folder, omega):
+def _write_case(folder, omega, phi_M=PHI_M, p=P):
     """A profile CSV and sidecar of Eq. 11 with R from Eq. 17, and theta on Eq. 14."""
     z = np.arange(-H + 0.25, 0.0, 0.5)
     R = flowing_layer_thickness(H=H, omega=omega, gamma0=GAMMA0)
@@ -82,7 +98,7 @@ def _write_case(folder, omega):
                           "volume_fraction_err": 0.01 + 0 * z, "temperature": 1e-3 + 0 * z, "n_samples": 100,
                           "velocity_rel": v, "velocity_rel_err": 0.02 * v + 1e-4})
     table.to_csv(folder / "profiles.csv", index=False)
-    sidecar = {"drum_radius": H, "theta_deg": math.degrees(PHI_M + P * omega), "theta_err_deg": 0.2,
+    sidecar = {"drum_radius": H, "theta_deg": math.degrees(phi_M + p * omega), "theta_err_deg": 0.2,
                "bed_omega": omega, "noise_floor": 1e-4}
     (folder / "profiles.json").write_text(json.dumps(sidecar))
     return folder / "profiles.csv", R
@@ -118,6 +134,30 @@ def test_the_campaign_fit_recovers_gamma0_lambda_eq14_and_eq17(tmp_path):
     assert_allclose(scaling["gamma0_from_slope"], GAMMA0, rtol=2e-3)
     for row in result["cases"]:
         assert_allclose(row["R_shared"], row["R_eq17_shared"], rtol=2e-3)
+
+
+def test_eq14_is_fitted_to_each_series_apart(tmp_path):
+    """Four rates of one material and three of another: each series gets its own line."""
+    phi_other, p_other = math.radians(25.0), 9.0
+    paths, names = [], []
+    for series, omegas, phi_M, p in (("soft", OMEGAS, phi_other, p_other), ("main", (*OMEGAS, 0.04), PHI_M, P)):
+        for omega in omegas:
+            name = f"{series}_omega{omega:g}"
+            csv, _ = _write_case(tmp_path / name, omega, phi_M, p)
+            path = tmp_path / f"{name}.json"
+            path.write_text(json.dumps(fit_case(csv, omega=omega, wall_margin=1.0, series=series)))
+            paths.append(path)
+            names.append(name)
+    result = fit_campaign_cases(load_case_fits(paths, names), wall_margin=1.0)
+    angle = result["flow_angle"]
+    assert angle["series"] == "main"
+    assert_allclose([angle["phi_M"], angle["p"]], [PHI_M, P], rtol=1e-6)
+    assert_allclose([angle["by_series"]["soft"]["phi_M"], angle["by_series"]["soft"]["p"]], [phi_other, p_other],
+                    rtol=1e-6)
+    assert {row["case"]: row["series"] for row in result["cases"]}["soft_omega0.01"] == "soft"
+    verdict = {v["claim"]: v for v in result["verdicts"]}["theta = Phi_M + p Omega (Eq. 14)"]
+    assert verdict["verdict"] == "supported"
+    assert "4 rates of series main" in verdict["evidence"] and "1 other series" in verdict["evidence"]
 
 
 def test_a_campaign_too_small_for_eq14_says_why_instead_of_failing(tmp_path):

@@ -46,6 +46,11 @@ def case_restitution(wildcards):
     return CASES[wildcards.case].scene.grains.restitution
 
 
+def case_series(wildcards):
+    """The case's rotation-rate series: Eq. 14 is fitted to each series apart."""
+    return CASES[wildcards.case].series
+
+
 def liggghts_ranks(wildcards):
     """MPI ranks of a case's LIGGGHTS run: one per `dem.grains_per_rank` grains.
 

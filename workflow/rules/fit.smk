@@ -19,6 +19,7 @@ rule fit_profile:
     params:
         omega=case_omega,
         restitution=case_restitution,
+        series=case_series,
         form=lookup(dpath="fit/form", within=config),
         wall_margin=lookup(dpath="fit/wall_margin", within=config),
     script:
