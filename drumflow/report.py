@@ -28,6 +28,8 @@ import matplotlib.pyplot as plt  # noqa: E402 - after choosing the backend
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from drumflow.cli import ArgumentParser, run_cli  # noqa: E402
+from drumflow.errors import DrumflowError  # noqa: E402
 from drumflow.io import atomic_open  # noqa: E402
 from model import ModelError, flow_angle, flowing_layer_thickness, velocity_profile  # noqa: E402
 from model.cli import PAPER  # noqa: E402
@@ -437,7 +439,7 @@ true
 """
 
 
-class ReportCheckError(RuntimeError):
+class ReportCheckError(DrumflowError):
     """The report did not show what it should, in the browser."""
 
 
@@ -545,6 +547,8 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
     import tempfile
     import time
 
+    if not Path(report_html).is_file():
+        raise ReportCheckError(f"{report_html}: no such report (make one with snakemake --report)")
     exe = shutil.which(chromium)
     if exe is None:
         raise ReportCheckError(f"{chromium} is not on PATH (Debian: apt-get install chromium)")
@@ -597,26 +601,27 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
     return seen
 
 
-def main(argv=None) -> int:
-    """``python -m drumflow.report check REPORT.html --case CASE --screenshots DIR``."""
-    import argparse
-
-    parser = argparse.ArgumentParser(prog="python -m drumflow.report", description="Check a report in headless Chromium.")
+def _main(argv=None) -> int:
+    parser = ArgumentParser(prog="python -m drumflow.report", description="Check a report in headless Chromium.")
     sub = parser.add_subparsers(dest="command", required=True)
     check = sub.add_parser("check", help="open the report, click through it and keep screenshots")
     check.add_argument("report", type=Path)
     check.add_argument("--case", required=True, help="the case whose figures to open")
     check.add_argument("--screenshots", type=Path, default=Path("results"), metavar="DIR")
     args = parser.parse_args(argv)
-    try:
-        seen = check_report(args.report, args.screenshots, case=args.case)
-    except ReportCheckError as exc:
-        print(f"error: {exc}", file=__import__("sys").stderr)
-        return 2
+    seen = check_report(args.report, args.screenshots, case=args.case)
     for view, shown in seen.items():
         print(f"{view}: {len(shown['images'])} figure(s), {len(shown['frames'])} table frame(s)")
     print(f"screenshots: {args.screenshots}/report-*.png")
     return 0
+
+
+def main(argv=None) -> int:
+    """``python -m drumflow.report check REPORT.html --case CASE --screenshots DIR``.
+
+    A report that does not show what it should is one line on stderr and exit 2.
+    """
+    return run_cli(_main, argv)
 
 
 if __name__ == "__main__":  # pragma: no cover
