@@ -11,10 +11,10 @@ required: [campaign, dem, coarse_grain, fit]
 
 $defs:
   dotted_fields:
-    description: scene fields by dotted name, e.g. drum.omega or phases.average
+    description: scene fields by dotted name, e.g. drum.omega, phases.average or seed
     type: object
     propertyNames:
-      pattern: "^[a-z_][a-z0-9_]*(\\.[a-z_][a-z0-9_]*)+$"
+      pattern: "^[a-z_][a-z0-9_]*(\\.[a-z_][a-z0-9_]*)*$"
 
 properties:
   campaign:

@@ -8,7 +8,11 @@ import yaml
 from workflow_helpers import CONFIG_DIR, run_snakemake, write_config
 
 
-@pytest.mark.parametrize("config", sorted(CONFIG_DIR.glob("*.yaml")), ids=lambda p: p.name)
+BENCHMARK_CONFIGS = sorted((CONFIG_DIR.parent / "benchmarks").glob("*.yaml"))
+"""Campaigns that the benchmarks run (benchmarks/scenes/ holds scenes, not configs)."""
+
+
+@pytest.mark.parametrize("config", sorted(CONFIG_DIR.glob("*.yaml")) + BENCHMARK_CONFIGS, ids=lambda p: p.name)
 def test_every_config_dry_runs(config, tmp_path):
     result = run_snakemake(tmp_path, "-n", "--cores", "2", "--configfile", str(config))
     assert result.returncode == 0, result.stdout[-4000:]
@@ -40,6 +44,10 @@ BAD_CONFIGS = {
     "scene: an unknown field": (
         {"campaign": _smoke_campaign(groups=[{"scene": "smoke", "set": {"drum.omgea": 0.02}}])},
         ["drum.omgea", "unknown key"],
+    ),
+    "scene: an unknown top-level field": (
+        {"campaign": _smoke_campaign(groups=[{"scene": "smoke", "sweep": {"sede": [1, 2]}}])},
+        ["sede", "unknown key"],
     ),
     "scene: an unknown scene": (
         {"campaign": _smoke_campaign(groups=[{"scene": "smokey"}])},
