@@ -345,14 +345,17 @@ def parameter_table(campaign_json, output) -> None:
     def status(part):
         return "" if part["status"] == "fitted" else f"{part['status']}: {html.escape(str(part.get('reason')))}"
 
-    series = f"series {html.escape(str(angle.get('series')))}; " if len(angle.get("by_series", {})) > 1 else ""
+    series = f"series {html.escape(str(angle.get('series')))}" if len(angle.get("by_series", {})) > 1 else ""
+
+    def angle_note():
+        return "; ".join(part for part in (series, status(angle)) if part)
 
     rows = [
         ["&gamma;&#775;<sub>0</sub> (&radic;(g/d)), shared", _pm(shared.get("gamma0"), shared.get("gamma0_err")), "0.63", status(shared)],
         ["&lambda; (d), shared", _pm(shared.get("lam"), shared.get("lam_err")), "3.62", status(shared)],
         ["&chi;&sup2;/dof of the shared fit", _number(shared.get("chi2_red")), "", ""],
-        ["&Phi;<sub>M</sub> (deg), Eq. 14", _pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5", series + status(angle)],
-        ["p (rad per &radic;(g/d)), Eq. 14", _pm(angle.get("p"), angle.get("p_err")), "32.6", series + status(angle)],
+        ["&Phi;<sub>M</sub> (deg), Eq. 14", _pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5", angle_note()],
+        ["p (rad per &radic;(g/d)), Eq. 14", _pm(angle.get("p"), angle.get("p_err")), "32.6", angle_note()],
         ["c in R = c H &Omega;<sup>1/2</sup>", _pm(scaling.get("slope"), scaling.get("slope_err")),
          f"{math.sqrt(4 / (3 * PAPER['gamma0'])):.3g} (Eq. 17)", status(scaling)],
         ["&gamma;&#775;<sub>0</sub> = 4 / (3 c&sup2;)", _pm(scaling.get("gamma0_from_slope"), scaling.get("gamma0_from_slope_err")),
@@ -364,14 +367,17 @@ def parameter_table(campaign_json, output) -> None:
         case_rows.append([
             html.escape(c["case"]), _number(c["omega"]), _number(c["H"]), _number(c.get("restitution")),
             _pm(c.get("theta_deg"), c.get("theta_err_deg")),
-            _pm(c.get("gamma0"), c.get("gamma0_err")), _pm(c.get("lam"), c.get("lam_err")), _pm(c.get("R"), c.get("R_err")),
+            _pm(c.get("gamma0"), c.get("gamma0_err")), _pm(c.get("slope"), c.get("slope_err")),
+            _pm(c.get("lam"), c.get("lam_err")), _pm(c.get("R"), c.get("R_err")),
             _pm(c.get("R_shared"), c.get("R_shared_err")), _number(c.get("R_eq17_shared"), 3), _number(c.get("chi2_red"), 3),
             html.escape(c["status"]),
         ])
-    header = ["case", "&Omega;", "H", "e", "&theta; (deg)", "&gamma;&#775;<sub>0</sub>", "&lambda;", "R (own fit)", "R (shared fit)",
-              "R (Eq. 17)", "&chi;&sup2;/dof", "own fit"]
+    header = ["case", "&Omega;", "H", "e", "&theta; (deg)", "&gamma;&#775;<sub>0</sub>", "layer slope", "&lambda;",
+              "R (own fit)", "R (shared fit)", "R (Eq. 17)", "&chi;&sup2;/dof", "own fit"]
     body += "<br>" + _table(case_rows, header, caption="Cases")
-    body += ("<p>Own fit: Eq. 11 fitted to the case's bed-frame velocity alone. Shared fit: &gamma;&#775;<sub>0</sub> and "
+    body += ("<p>Own fit: Eq. 11 fitted to the case's bed-frame velocity alone. Layer slope: the straight-line fit "
+             "of the flowing layer (the linear regime), which the verdicts on &gamma;&#775;<sub>0</sub> use; e: the "
+             "restitution. Shared fit: &gamma;&#775;<sub>0</sub> and "
              "&lambda; common to every case, one R per case (the paper's Fig. 2b procedure). R (Eq. 17): "
              "H (4&Omega; / 3&gamma;&#775;<sub>0</sub>)<sup>1/2</sup> with the shared &gamma;&#775;<sub>0</sub>. "
              "Errors are one standard error, widened by the Birge ratio.</p>")
