@@ -1,9 +1,10 @@
-# One case of the paper's drum (config/paper.yaml, Omega = 0.003) with short
-# phases: it checks that a paper-scale deck fills, turns in the rolling
-# regime and goes through coarse-graining and the fits, in about 25 minutes
-# on 2 cores instead of the 68 of a full case. Not at steady state for the
-# creep: the averaging is 1.5 s (86 sqrt(d/g)). Run it from the repository
-# root (docs/benchmarks.md, "Paper-scale check"):
+# One case of the paper's drum (config/paper.yaml at Omega = 0.004) with a
+# short averaging phase: it checks that a paper-scale deck fills as asked,
+# turns in the rolling regime, reaches its steady flow angle within the
+# transient and goes through coarse-graining and the fits, in about 35
+# minutes on 2 cores instead of the 60 of a full case. The averaging (2 s,
+# 114 sqrt(d/g)) is a fifth of the campaign's, so its error bars are wider.
+# Run it from the repository root (docs/benchmarks.md, "Paper-scale check"):
 #
 #   .venv/bin/snakemake --cores 2 --configfile benchmarks/paper_check.yaml \
 #       --directory /tmp/paper_check -s Snakefile
@@ -21,12 +22,13 @@ campaign:
         friction.particle_particle: 0.176
         friction.particle_end_wall: 0.176
         friction.particle_drum: 0.8
+        numerics.packing_fraction: 0.561
         phases.fill: {seconds: 3.0}
-        phases.transient: {seconds: 3.0}
-        phases.average: {seconds: 1.5}
+        phases.transient: {revolutions: 0.2}
+        phases.average: {seconds: 2.0}
         numerics.dump_interval: {seconds: 0.035}
       sweep:
-        drum.omega: [0.003]
+        drum.omega: [0.004]
 
 dem:
   dump_format: binary

@@ -17,8 +17,12 @@ campaign:
         friction.particle_particle: 0.176  # tan(Phi_m), Phi_m = 10 deg
         friction.particle_end_wall: 0.176
         friction.particle_drum: 0.8
+        numerics.packing_fraction: 0.561   # measured: 0.517 filled 0.461 (docs/dem.md)
         phases.fill: {seconds: 3.0}
-        phases.transient: {seconds: 10.0}  # about 570 sqrt(d/g)
+        # The bed turns rigidly until it reaches its angle of repose, about
+        # 0.6 rad of rotation (10 s at Omega = 0.001), then the flow settles:
+        # 0.2 turns is 1.26 rad at every rate (docs/workflow.md).
+        phases.transient: {revolutions: 0.2}
         phases.average: {seconds: 10.0}
         numerics.dump_interval: {seconds: 0.07}
       sweep:

@@ -356,6 +356,7 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         "hertz_time_si": times.hertz_time_si,
         "impact_speed_si": times.impact_speed_si,
         "particle_count": schedule.insertion.particle_count,
+        "packing_fraction": physics.packing_fraction(scene),
         "particle_density_si": scene.grains.density_kg_m3,
         "particle_mass_si": scene.grains.density_kg_m3 * math.pi / 6.0 * d**3,
         "steps": {

@@ -84,6 +84,12 @@ def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
     def spread(key: str) -> float:
         return pstdev(series[key][i] for i in steady)
 
+    settled_fill = series["fill_fraction"][settled[-1]]
+    packing = derived.get("packing_fraction")  # absent in run folders rendered before it was recorded
+    packing_for_fill = None
+    if packing is not None and 0.0 < settled_fill < 1.0:
+        packing_for_fill = physics.packing_for_fill(packing, radius=radius, requested=scene["drum"]["fill_fraction"],
+                                                    settled=settled_fill)
     particle_steps = sum(loop.atoms * loop.steps for loop in loops)
     loop_time = sum(loop.seconds for loop in loops)
     return {
@@ -91,7 +97,9 @@ def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
         "atoms_constant": len(rotating_atoms) == 1,
         "fill_fraction": mean("fill_fraction"),
         "fill_fraction_requested": scene["drum"]["fill_fraction"],
-        "fill_fraction_settled": series["fill_fraction"][settled[-1]],
+        "fill_fraction_settled": settled_fill,
+        "packing_fraction_used": packing,
+        "packing_fraction_for_fill": packing_for_fill,
         "kinetic_energy_settled": series["kinetic_energy"][settled[-1]],
         "wall_slip_ratio": mean("wall_slip"),
         "wall_slip_ratio_std": spread("wall_slip"),

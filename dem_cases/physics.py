@@ -156,6 +156,38 @@ def packing_fraction(scene: "Scene") -> float:
     return PACKING_PERIODIC if scene.drum.end_walls == "periodic" else PACKING_BETWEEN_WALLS
 
 
+FILL_TOLERANCE = 0.05
+"""Relative miss of the settled fill against the requested one beyond which a run warns."""
+
+
+def packed_area(fill_fraction: float, radius: float) -> float:
+    r"""Cross-section (d^2) that the grains of a bed filling `fill_fraction` of the drum pack into.
+
+    The circular segment :math:`A = f \pi H^2` less the layer of thickness
+    :data:`WALL_DEPLETION` along its arc of the drum wall, :math:`L = 2 \alpha H`.
+    """
+    arc = 2.0 * segment_half_angle(fill_fraction) * radius
+    return fill_fraction * math.pi * radius**2 - WALL_DEPLETION * arc
+
+
+def packing_for_fill(packing: float, *, radius: float, requested: float, settled: float) -> float:
+    """The packing fraction that sizes the fill right, from a run that missed it.
+
+    A run sized with `packing` put its grains in a bed that settled to fill
+    `settled` of the drum instead of `requested`: the bed packed at
+    ``packing * packed_area(requested) / packed_area(settled)``. Setting
+    ``numerics.packing_fraction`` to that value fills the drum as asked.
+
+    Examples
+    --------
+    A half-filled H = 75 d drum sized with 0.517 that settled to 0.461:
+
+    >>> round(packing_for_fill(0.517, radius=75.0, requested=0.5, settled=0.461), 3)
+    0.561
+    """
+    return packing * packed_area(requested, radius) / packed_area(settled, radius)
+
+
 def particle_count(scene: "Scene") -> int:
     r"""Number of grains that fill the drum to `drum.fill_fraction`.
 
@@ -175,9 +207,7 @@ def particle_count(scene: "Scene") -> int:
     A half-filled drum of H = 20 d, W = 2.33 d holds about 1410 grains.
     """
     drum = scene.drum
-    area = drum.fill_fraction * math.pi * drum.radius**2
-    arc = 2.0 * segment_half_angle(drum.fill_fraction) * drum.radius
-    return round(packing_fraction(scene) * drum.thickness * (area - WALL_DEPLETION * arc) * 6.0 / math.pi)
+    return round(packing_fraction(scene) * drum.thickness * packed_area(drum.fill_fraction, drum.radius) * 6.0 / math.pi)
 
 
 def segment_fill(half_angle: float) -> float:

@@ -410,7 +410,25 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
     diagnostics = compute_diagnostics(data, rows, loops, resumed_from=starts[1:],
                                       wall_time_s=wall_time, nprocs=nprocs)
     write_json(diagnostics_path, diagnostics)
+    advice = fill_advice(diagnostics)
+    if advice:
+        log(f"{rundir.name}: warning: {advice}")
     return diagnostics
+
+
+def fill_advice(diagnostics: dict) -> str | None:
+    """What to change when the settled bed missed the requested fill by more than the tolerance."""
+    settled, requested = diagnostics["fill_fraction_settled"], diagnostics["fill_fraction_requested"]
+    miss = settled / requested - 1.0
+    if abs(miss) <= physics.FILL_TOLERANCE:
+        return None
+    advice = (f"the bed settled to fill {settled:.3f} of the drum, {100 * miss:+.1f}% off the requested {requested:g}"
+              f" (tolerance {100 * physics.FILL_TOLERANCE:.0f}%)")
+    if diagnostics.get("packing_fraction_for_fill"):
+        advice += (f"; it packed at {diagnostics['packing_fraction_for_fill']:.3f}, not the"
+                   f" {diagnostics['packing_fraction_used']:.3f} that sized it: set numerics.packing_fraction"
+                   f" to {diagnostics['packing_fraction_for_fill']:.3f}")
+    return advice
 
 
 def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: dict,

@@ -35,6 +35,8 @@ from dem_cases.errors import SceneError
 from dem_cases.spec import SCENES_DIR, Scene, load_scene, parse_scene
 from drumflow.errors import DrumflowError
 from model import ModelError, fit_campaign, fit_flow_angle, fit_profile, flowing_layer_thickness, resolved_depths
+from model.fitting import MIN_POINTS as MIN_FIT_ROWS
+from model.regimes import SIGNIFICANCE
 
 __all__ = [
     "Case",
@@ -335,6 +337,13 @@ def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, fo
         "n_rows": int(rows.sum()),
         "rows_below_noise_floor": below_floor,
     }
+    if z.size < MIN_FIT_ROWS and below_floor:
+        top = int(np.argmax(table["z"].to_numpy(float)))
+        reason = (f"{csv_path}: {z.size + below_floor} rows inside the bed, {below_floor} of them at or below"
+                  f" {SIGNIFICANCE:g} times the larger of their error and the noise floor, from the top row down"
+                  f" (top row: v = {table['velocity_rel'].iloc[top]:.3g} +- {table['velocity_rel_err'].iloc[top]:.2g});"
+                  " the profile does not resolve its velocity: average over a longer steady window")
+        return {**out, "status": "failed", "reason": reason, "fit": None, "R_eq17": None}
     try:
         fit = fit_profile(z, table["velocity_rel"].to_numpy(float)[rows],
                           table["velocity_rel_err"].to_numpy(float)[rows], H=H, form=form)
@@ -368,7 +377,7 @@ def _shared_fit(records: list[dict], wall_margin: float, form: str) -> dict:
     for record in records:
         table, sidecar = _read_profiles(record["profiles"])
         rows = fit_rows(table, record["H"], wall_margin, sidecar.get("noise_floor"))
-        if rows.sum() < 6:
+        if rows.sum() < MIN_FIT_ROWS:
             continue
         profiles.append({
             "z": table["z"].to_numpy(float)[rows],
@@ -380,7 +389,7 @@ def _shared_fit(records: list[dict], wall_margin: float, form: str) -> dict:
             "label": record["case"],
         })
     if not profiles:
-        return {"status": "failed", "reason": "no case has a profile with 6 rows or more inside the bed"}
+        return {"status": "failed", "reason": f"no case has a profile with {MIN_FIT_ROWS} rows or more inside the bed"}
     try:
         fit = fit_campaign(profiles, thickness="free", form=form)
     except ModelError as exc:

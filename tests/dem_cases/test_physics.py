@@ -87,3 +87,30 @@ def test_particle_count_of_default_scene():
     # nu W (f pi H^2 - delta 2 alpha H) / (pi / 6) with alpha = pi/2 for a half fill
     expected = 0.517 * 2.33 * (0.5 * math.pi * 400 - 0.215 * math.pi * 20) * 6 / math.pi
     assert physics.particle_count(scene) == round(expected)
+
+
+def test_packing_for_fill_is_the_packing_unchanged_when_the_fill_was_right():
+    assert physics.packing_for_fill(0.517, radius=20.0, requested=0.5, settled=0.5) == pytest.approx(0.517, rel=1e-14)
+
+
+def test_packing_for_fill_hand_worked_for_a_half_filled_drum():
+    # H = 20 d, fill 0.5: alpha = pi/2, A = 0.5 pi 400 = 628.319, L = pi 20 = 62.832, A - 0.215 L = 614.810.
+    # Settled to 0.45: 2a - sin 2a = 0.9 pi gives a = 1.49211; A = 565.487, L = 59.684, A - 0.215 L = 552.655.
+    got = physics.packing_for_fill(0.52, radius=20.0, requested=0.5, settled=0.45)
+    assert_allclose(got, 0.52 * 614.810 / 552.655, rtol=2e-6)
+
+
+def test_packing_for_fill_recovers_the_packing_a_bed_really_had():
+    """Grains sized with one packing that pack at another settle lower; the advice gives that other packing."""
+    from scipy.optimize import brentq
+
+    scene = load_scene(builtin_scene("default"))
+    grains = physics.particle_count(scene)
+    true_packing = 0.56
+    # the fill at which `grains` packed at `true_packing` fill the drum
+    settled = brentq(lambda f: true_packing * scene.drum.thickness * physics.packed_area(f, scene.drum.radius)
+                     * 6.0 / math.pi - grains, 0.1, 0.9, xtol=1e-14)
+    assert settled < scene.drum.fill_fraction
+    got = physics.packing_for_fill(physics.packing_fraction(scene), radius=scene.drum.radius,
+                                   requested=scene.drum.fill_fraction, settled=settled)
+    assert_allclose(got, true_packing, rtol=1e-3)  # the grain count was rounded to an integer

@@ -13,6 +13,7 @@ from dem_cases.logs import LogParser
 from dem_cases.runner import (
     Progress,
     check_timestep,
+    fill_advice,
     merged_rows,
     newest_complete_restart,
     read_run_folder,
@@ -128,3 +129,15 @@ def test_finished_run_is_not_rerun(smoke_rundir):
     stream = io.StringIO()
     assert run_case(smoke_rundir, progress_stream=stream) == diagnostics
     assert "already complete" in stream.getvalue()
+
+
+def test_a_fill_within_tolerance_gets_no_advice():
+    assert fill_advice({"fill_fraction_settled": 0.48, "fill_fraction_requested": 0.5,
+                        "packing_fraction_used": 0.517, "packing_fraction_for_fill": 0.54}) is None
+
+
+def test_a_missed_fill_says_by_how_much_and_which_packing_to_set():
+    advice = fill_advice({"fill_fraction_settled": 0.461, "fill_fraction_requested": 0.5,
+                          "packing_fraction_used": 0.517, "packing_fraction_for_fill": 0.5614})
+    assert "0.461" in advice and "-7.8%" in advice
+    assert "set numerics.packing_fraction to 0.561" in advice

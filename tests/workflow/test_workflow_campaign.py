@@ -180,3 +180,15 @@ def test_cost_table_reads_snakemake_benchmarks(tmp_path):
     table = cost_table({"run_liggghts": paths})
     assert table["cpu_s"].tolist() == [20.0, 40.0]
     assert table["wall_s"].sum() == 30.0
+
+
+def test_a_profile_lost_in_its_noise_says_so_and_what_to_do(tmp_path):
+    """Errors as large as the velocity at every depth: no row resolves it, and the reason says why."""
+    csv, _ = _write_case(tmp_path / "noisy", 0.02)
+    table = pd.read_csv(csv)
+    table["velocity_rel_err"] = table["velocity_rel"].abs() + 1e-3
+    table.to_csv(csv, index=False)
+    record = fit_case(csv, omega=0.02, wall_margin=1.0)
+    assert record["status"] == "failed" and record["fit"] is None
+    assert "does not resolve its velocity" in record["reason"] and "longer" in record["reason"]
+    assert str(csv) in record["reason"]
