@@ -8,8 +8,9 @@ This module owns what lies between one case and the whole campaign:
 - :func:`fit_case` fits the Bonamy-Mills velocity profile (Eq. 11) to one
   coarse-grained profile, on the rows inside the bed;
 - :func:`fit_campaign_cases` fits gamma0 and lambda shared by every case,
-  theta against Omega (Eq. 14), and compares the fitted flowing-layer
-  thickness R with Eq. 17, R = H (4 Omega / 3 gamma0)^(1/2);
+  theta against Omega (Eq. 14) in each series of cases that differ in Omega
+  alone, and compares the fitted flowing-layer thickness R with Eq. 17,
+  R = H (4 Omega / 3 gamma0)^(1/2);
 - :func:`cost_table` sums the CPU time of every rule from Snakemake's
   benchmark files.
 
