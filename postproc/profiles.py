@@ -434,19 +434,25 @@ def _json_float(value):
     return value if math.isfinite(value) else None
 
 
-def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float) -> dict:
+def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float, *, wall_rows: float = 1.5) -> dict:
     r"""The velocity below which the creep is not resolved.
 
     Two limits, and the floor is the larger:
 
     * statistical: the median standard error of ``velocity_rel`` in the rows
       deeper than `deep_depth`;
-    * systematic: the smallest RMS of :math:`v_\mathrm{rel}` over a 2 d
-      window (the rows within 1 d of a depth) below the surface. Below the
-      creep the relative velocity stops decaying there, because the bed does
+    * systematic: what the bed's residual motion leaves. The relative
+      velocity stops decaying where the creep dies out, because the bed does
       not turn exactly rigidly (the grains near the drum wall slip and lag)
-      and because of the noise; the RMS, unlike the value itself, does not
-      vanish where the relative velocity changes sign.
+      and because of the noise. That depth is where the RMS of
+      :math:`v_\mathrm{rel}` over a 2 d window (the rows within 1 d) is
+      least; the floor is the larger of that RMS and the median of
+      :math:`|v_\mathrm{rel}|` over the rows below it, down to `wall_rows`
+      above the deepest row. The median matters in a large drum, where the
+      residual is smooth and changes sign: the window's RMS then vanishes at
+      the crossing (1.7e-7 against a residual near 1e-5 at H = 75 d). The
+    creep counts as dead from the shallower of the least-RMS depth and the
+    first depth below the velocity peak where :math:`v_\mathrm{rel} \le 0`.
 
     Parameters
     ----------
@@ -454,15 +460,30 @@ def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float) -> dict:
         The profile rows (grain diameters, sqrt(g d)).
     deep_depth : float
         Depth below which rows count as deep (grain diameters).
+    wall_rows : float
+        Depth (d) above the deepest row left out of the median: the grains
+        there slip against the drum wall.
 
     Returns
     -------
     dict
         ``noise_floor``, ``statistical``, ``systematic`` (sqrt(g d)) and
-        ``depth``, where the systematic minimum lies (grain diameters).
+        ``depth``, where the creep dies out (grain diameters).
+
+    Examples
+    --------
+    A creep decaying over 1 d onto a smooth residual of 1e-5 that changes
+    sign: the floor is the residual, not its value at the crossing.
+
+    >>> z = np.arange(-74.75, 0.0, 0.5)
+    >>> v = 2.0 * np.exp(z) + 1e-5 * np.sin(z / 10.0)
+    >>> floor = noise_floor(z, v, np.full(z.size, 1e-8), deep_depth=37.0)
+    >>> bool(5e-6 < floor["systematic"] < 1e-5)
+    True
     """
     z = np.asarray(z, dtype=np.float64)
-    v = np.abs(np.asarray(velocity_rel, dtype=np.float64))
+    signed = np.asarray(velocity_rel, dtype=np.float64)
+    v = np.abs(signed)
     err = np.asarray(velocity_rel_err, dtype=np.float64)
     deep = z < -deep_depth
     if np.count_nonzero(deep) < 2:
@@ -473,7 +494,16 @@ def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float) -> dict:
     window_rms = np.array([np.sqrt(np.mean(vb[np.abs(zb - zc) <= 1.0 + 1e-9] ** 2)) for zc in zb])
     k = int(np.argmin(window_rms))
     systematic, depth = float(window_rms[k]), float(zb[k])
-    return {"noise_floor": max(statistical, systematic), "statistical": statistical, "systematic": systematic, "depth": depth}
+    # The creep has died out by the least window RMS, or where v_rel first
+    # turns negative below its peak, whichever is shallower.
+    order = np.argsort(zb)[::-1]
+    peak = int(np.argmax(signed[below][order]))
+    negative = np.flatnonzero(signed[below][order][peak:] <= 0.0)
+    end = max(depth, float(zb[order][peak + negative[0]])) if negative.size else depth
+    residual = (zb <= end) & (zb >= z.min() + wall_rows)
+    if residual.any():
+        systematic = max(systematic, float(np.median(vb[residual])))
+    return {"noise_floor": max(statistical, systematic), "statistical": statistical, "systematic": systematic, "depth": end}
 
 
 def _mean_surface(records: Sequence[FrameRecord]) -> FreeSurface:
@@ -688,7 +718,8 @@ def _profiles_from_records(records, used, window: SteadyWindow, kernel, geometry
     omega = None if geometry.omega is None else -downhill * geometry.omega
 
     deep_depth = settings.deep_depth or 0.5 * (drum_radius + offset_mean)
-    floor = noise_floor(centers[rows], velocity_rel[rows], velocity_rel_err[rows], deep_depth)
+    floor = noise_floor(centers[rows], velocity_rel[rows], velocity_rel_err[rows], deep_depth,
+                        wall_rows=settings.wall_clearance)
 
     dt = geometry.timestep_si
     steps = np.array([r.step for r in records], dtype=np.int64)

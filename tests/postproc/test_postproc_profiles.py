@@ -18,7 +18,7 @@ from postproc.dumps import read_dumps
 from postproc.errors import EmptyStripError, SettingsError
 from postproc.geometry import DrumGeometry
 from postproc.kernels import make_kernel
-from postproc.profiles import CSV_COLUMNS, ProfileSettings, coarse_grain, coarse_grain_dumps
+from postproc.profiles import CSV_COLUMNS, ProfileSettings, coarse_grain, coarse_grain_dumps, noise_floor
 from postproc.synthetic import SyntheticDrum
 
 SEED = 99991
@@ -167,3 +167,18 @@ def test_a_strip_of_no_grains(frames, geometry):
 def test_bad_settings(kwargs, message):
     with pytest.raises(SettingsError, match=message):
         ProfileSettings(**kwargs)
+
+
+@pytest.mark.parametrize(("H", "residual"), [(20.0, lambda z: -4e-4 * np.exp(-((z + 14.5) / 2.5) ** 2)),
+                                             (75.0, lambda z: 1.5e-5 * np.sin(z / 10.0))])
+def test_the_systematic_floor_is_the_residual_the_creep_sinks_into(H, residual):
+    """A creep decaying onto the bed's residual motion, plus grains slipping at the wall: the floor is the residual."""
+    z = np.arange(-H + 0.25, 0.0, 0.5)
+    wall = 3e-3 * np.exp(-(z + H) / 0.7)
+    v = 2.0 * np.exp(z / 0.6) + residual(z) + wall
+    floor = noise_floor(z, v, np.full(z.size, 1e-8), deep_depth=H / 2)
+    typical = np.median(np.abs(residual(z[(z < -15.0) & (z > -H + 1.5)])))
+    assert 0.5 * typical < floor["systematic"] < 2.0 * typical
+    assert floor["noise_floor"] == floor["systematic"]
+    assert floor["depth"] > -H
+    assert 2.0 * np.exp(floor["depth"] / 0.6) < 10.0 * typical  # the creep has sunk into the residual there
