@@ -85,7 +85,7 @@ def add_shifts(table: pd.DataFrame) -> pd.DataFrame:
     """Each quantity's distance from the replicas' mean, in units of their scatter."""
     missing = [name for name in REPLICAS if name not in table.index]
     if missing:
-        raise SystemExit(f"error: the campaign has no case {missing[0]} (run benchmarks/accuracy_tradeoff.yaml)")
+        raise ValueError(f"no case {missing[0]}; run benchmarks/accuracy_tradeoff.yaml")
     replicas = table.loc[list(REPLICAS)]
     out = table.copy()
     for quantity, (error, _) in QUANTITIES.items():

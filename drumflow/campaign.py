@@ -81,7 +81,7 @@ class Case:
     scene_path: Path
     overrides: dict
     scene: Scene
-    series: str = ""
+    series: str
 
     @property
     def omega(self) -> float:
@@ -419,7 +419,7 @@ def _flow_angle_fit(records: list[dict]) -> dict:
         if r.get("theta_deg") is not None:
             groups.setdefault(r.get("series") or ALL_CASES, []).append(r)
     if not groups:
-        return {"status": "failed", "reason": "no case has a flow angle", "series": None, "by_series": {}}
+        return {"status": "failed", "reason": "no case has a flow angle", "series": None, "by_series": {}, "n_rates": 0}
     by_series = {}
     for name, points in groups.items():
         omega = np.array([r["omega"] for r in points], dtype=float)
@@ -631,18 +631,17 @@ def judge_claims(result: dict) -> list[dict]:
 
     angle = result["flow_angle"]
     claim = "theta = Phi_M + p Omega (Eq. 14)"
-    omegas = {r["omega"] for r in rows
-              if r.get("theta_deg") is not None and (r.get("series") or ALL_CASES) == (angle.get("series") or ALL_CASES)}
-    if angle.get("status") != "fitted" or len(omegas) < 3:
+    rates = angle.get("n_rates", 0)
+    if angle.get("status") != "fitted" or rates < 3:
         verdicts.append(_verdict(claim, "not tested",
-                                 f"{len(omegas)} rotation rate(s) with a flow angle in one series; a line needs 3"))
+                                 f"{rates} rotation rate(s) with a flow angle in one series; a line needs 3"))
     else:
         chi2 = angle.get("chi2_red")
         verdict = "supported" if chi2 is not None and chi2 <= 4.0 else "partly supported"
         others = len(angle.get("by_series", {})) - 1
         verdicts.append(_verdict(claim, verdict,
                                  f"Phi_M = {angle['phi_M_deg']:.3g} +- {angle['phi_M_err_deg']:.2g} deg, p = {angle['p']:.3g}"
-                                 f" +- {angle['p_err']:.2g} over {len(omegas)} rates of series {angle.get('series') or ALL_CASES};"
+                                 f" +- {angle['p_err']:.2g} over {rates} rates of series {angle['series']};"
                                  f" chi2/dof = {chi2:.3g} (a straight line within its errors when <= 4)"
                                  + (f"; {others} other series not on this line" if others else "")))
 

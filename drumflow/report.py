@@ -346,16 +346,14 @@ def parameter_table(campaign_json, output) -> None:
         return "" if part["status"] == "fitted" else f"{part['status']}: {html.escape(str(part.get('reason')))}"
 
     series = f"series {html.escape(str(angle.get('series')))}" if len(angle.get("by_series", {})) > 1 else ""
-
-    def angle_note():
-        return "; ".join(part for part in (series, status(angle)) if part)
+    angle_note = "; ".join(part for part in (series, status(angle)) if part)
 
     rows = [
         ["&gamma;&#775;<sub>0</sub> (&radic;(g/d)), shared", _pm(shared.get("gamma0"), shared.get("gamma0_err")), "0.63", status(shared)],
         ["&lambda; (d), shared", _pm(shared.get("lam"), shared.get("lam_err")), "3.62", status(shared)],
         ["&chi;&sup2;/dof of the shared fit", _number(shared.get("chi2_red")), "", ""],
-        ["&Phi;<sub>M</sub> (deg), Eq. 14", _pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5", angle_note()],
-        ["p (rad per &radic;(g/d)), Eq. 14", _pm(angle.get("p"), angle.get("p_err")), "32.6", angle_note()],
+        ["&Phi;<sub>M</sub> (deg), Eq. 14", _pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5", angle_note],
+        ["p (rad per &radic;(g/d)), Eq. 14", _pm(angle.get("p"), angle.get("p_err")), "32.6", angle_note],
         ["c in R = c H &Omega;<sup>1/2</sup>", _pm(scaling.get("slope"), scaling.get("slope_err")),
          f"{math.sqrt(4 / (3 * PAPER['gamma0'])):.3g} (Eq. 17)", status(scaling)],
         ["&gamma;&#775;<sub>0</sub> = 4 / (3 c&sup2;)", _pm(scaling.get("gamma0_from_slope"), scaling.get("gamma0_from_slope_err")),

@@ -444,15 +444,15 @@ def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float, *, wall_ro
     * systematic: what the bed's residual motion leaves. The relative
       velocity stops decaying where the creep dies out, because the bed does
       not turn exactly rigidly (the grains near the drum wall slip and lag)
-      and because of the noise. That depth is where the RMS of
-      :math:`v_\mathrm{rel}` over a 2 d window (the rows within 1 d) is
-      least; the floor is the larger of that RMS and the median of
-      :math:`|v_\mathrm{rel}|` over the rows below it, down to `wall_rows`
-      above the deepest row. The median matters in a large drum, where the
-      residual is smooth and changes sign: the window's RMS then vanishes at
-      the crossing (1.7e-7 against a residual near 1e-5 at H = 75 d). The
-    creep counts as dead from the shallower of the least-RMS depth and the
-    first depth below the velocity peak where :math:`v_\mathrm{rel} \le 0`.
+      and because of the noise. The creep counts as dead from the shallower
+      of two depths: where the RMS of :math:`v_\mathrm{rel}` over a 2 d
+      window (the rows within 1 d) is least, and the first depth below the
+      velocity peak where :math:`v_\mathrm{rel} \le 0`. The floor is the
+      larger of that least RMS and the median of :math:`|v_\mathrm{rel}|`
+      over the rows from there down to `wall_rows` above the deepest row.
+      The median matters in a large drum, where the residual is smooth and
+      changes sign: the window's RMS then vanishes at the crossing (1.7e-7
+      against a residual near 1e-5 at H = 75 d).
 
     Parameters
     ----------
@@ -496,9 +496,10 @@ def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float, *, wall_ro
     systematic, depth = float(window_rms[k]), float(zb[k])
     # The creep has died out by the least window RMS, or where v_rel first
     # turns negative below its peak, whichever is shallower.
-    order = np.argsort(zb)[::-1]
-    peak = int(np.argmax(signed[below][order]))
-    negative = np.flatnonzero(signed[below][order][peak:] <= 0.0)
+    order = np.argsort(zb)[::-1]  # from the top down
+    top_down = signed[below][order]
+    peak = int(np.argmax(top_down))
+    negative = np.flatnonzero(top_down[peak:] <= 0.0)
     end = max(depth, float(zb[order][peak + negative[0]])) if negative.size else depth
     residual = (zb <= end) & (zb >= z.min() + wall_rows)
     if residual.any():

@@ -18,7 +18,8 @@ def result(cases, *, chi2_angle=1.0, c=1.5, c_eq17=1.5):
         "cases": cases,
         "shared": {"gamma0": 0.6, "lam": 2.2},
         "flow_angle": {"status": "fitted", "phi_M_deg": 30.0, "phi_M_err_deg": 0.5, "p": 10.0, "p_err": 1.0,
-                       "chi2_red": chi2_angle},
+                       "chi2_red": chi2_angle, "series": "all cases",
+                       "n_rates": len({c["omega"] for c in cases if c.get("theta_deg") is not None})},
         "thickness_scaling": {"status": "fitted", "slope": c, "slope_err": 0.05, "slope_eq17": c_eq17},
     }
 
