@@ -38,11 +38,11 @@ chromium:
 
 # The smoke campaign through snakemake --executor slurm on a one-node SLURM on localhost.
 slurm-test: $(STAMP)
-	$(BIN)/python -m pytest -m workflow tests/workflow/test_workflow_slurm.py -rs
+	$(BIN)/python -m pytest -m workflow tests/workflow/test_slurm.py -rs
 
 # snakemake --lint may ask only for conda or containers (software comes from Debian and PyPI).
 lint: $(STAMP)
-	$(BIN)/python -m pytest -q tests/workflow/test_workflow_lint.py
+	$(BIN)/python -m pytest -q tests/workflow/test_lint.py
 	$(BIN)/snakefmt --check Snakefile workflow/
 
 fmt: $(STAMP)

@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drumflow.io import atomic_open
+from drumflow_base.io import atomic_open
 from model import fit_profile, flowing_layer_thickness, velocity_profile
 from model.synthetic import depth_grid, synthetic_profile
 

@@ -21,7 +21,7 @@ from dem_cases.deck import DUMP_PATTERN, render_deck, stage_run_folder
 from dem_cases.runner import run_case
 from dem_cases.schedule import plan_schedule
 from dem_cases.spec import load_scene
-from drumflow.cli import ArgumentParser, run_cli
+from drumflow_base.cli import ArgumentParser, run_cli
 
 
 def _positive_int(text: str) -> int:

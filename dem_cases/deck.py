@@ -31,13 +31,13 @@ import subprocess
 from functools import lru_cache
 from pathlib import Path
 
-import drumflow
+import drumflow_base
 from dem_cases import physics
 from dem_cases.physics import NEIGHBOR_SKIN
 from dem_cases.errors import RenderError
 from dem_cases.schedule import Schedule, plan_schedule
 from dem_cases.spec import Scene
-from drumflow.io import atomic_open, write_json
+from drumflow_base.io import atomic_open, write_json
 
 DUMP_COLUMNS = ("id", "type", "x", "y", "z", "vx", "vy", "vz", "radius")
 """Per-atom columns of every dump: what ``postproc`` reads, and nothing more."""
@@ -373,7 +373,7 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         "thermo_columns": list(THERMO_COLUMNS),
         "liggghts_seeds": list(liggghts_seeds(scene.seed)),
         "liggghts_version": liggghts_version(),
-        "drumflow_version": drumflow.__version__,
+        "drumflow_version": drumflow_base.__version__,
     }
 
 

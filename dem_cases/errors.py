@@ -1,6 +1,6 @@
 """Errors raised by :mod:`dem_cases`."""
 
-from drumflow.errors import DrumflowError
+from drumflow_base.errors import DrumflowError
 
 
 class SceneError(DrumflowError):

@@ -37,7 +37,7 @@ from dem_cases import physics
 from dem_cases.diagnostics import compute_diagnostics
 from dem_cases.errors import RenderError, RunError
 from dem_cases.logs import LogParser, ThermoRow, parse_log
-from drumflow.io import write_json
+from drumflow_base.io import write_json
 
 LOG_NAME = "log.liggghts"
 DIAGNOSTICS_NAME = "diagnostics.json"

@@ -1,18 +1,11 @@
 """drumflow: cross-validating DEM rotating-drum flows against the Bonamy-Mills model.
 
-This top-level package owns only what every other package shares: the root
-of the error hierarchy, the command-line error contract and atomic file
-output. The physics lives in :mod:`dem_cases`, :mod:`postproc` and
-:mod:`model`.
+This package is the top of the project: the campaign (:mod:`drumflow.campaign`)
+and the report (:mod:`drumflow.report`). The physics lives in
+:mod:`dem_cases`, :mod:`postproc` and :mod:`model`, on the ground layer
+:mod:`drumflow_base`.
 """
 
-from importlib.metadata import PackageNotFoundError, version
+from drumflow_base import __version__
 
-from drumflow.errors import DrumflowError
-
-try:
-    __version__ = version("drumflow")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0+unknown"
-
-__all__ = ["DrumflowError", "__version__"]
+__all__ = ["__version__"]

@@ -34,7 +34,7 @@ import pandas as pd
 
 from dem_cases.errors import SceneError
 from dem_cases.spec import SCENES_DIR, Scene, load_scene, parse_scene
-from drumflow.errors import DrumflowError
+from drumflow_base.errors import DrumflowError
 from model import ModelError, fit_campaign, fit_flow_angle, fit_profile, flowing_layer_thickness, resolved_depths
 from model.fitting import MIN_POINTS as MIN_FIT_ROWS
 from model.regimes import SIGNIFICANCE

@@ -28,9 +28,9 @@ import matplotlib.pyplot as plt  # noqa: E402 - after choosing the backend
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from drumflow.cli import ArgumentParser, run_cli  # noqa: E402
-from drumflow.errors import DrumflowError  # noqa: E402
-from drumflow.io import atomic_open  # noqa: E402
+from drumflow_base.cli import ArgumentParser, run_cli  # noqa: E402
+from drumflow_base.errors import DrumflowError  # noqa: E402
+from drumflow_base.io import atomic_open  # noqa: E402
 from model import ModelError, flow_angle, flowing_layer_thickness, velocity_profile  # noqa: E402
 from model.cli import PAPER  # noqa: E402
 

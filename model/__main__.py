@@ -2,7 +2,7 @@
 
 import sys
 
-from drumflow.cli import run_cli
+from drumflow_base.cli import run_cli
 from model.cli import main
 
 if __name__ == "__main__":

@@ -3,7 +3,7 @@
 This module owns reading the profile CSV written by postproc (and its sidecar
 JSON), the layout of FIT.json, and the redrawing of the paper's Fig. 2. Errors
 in the input are reported in one line on stderr with exit status 2 (see
-:mod:`drumflow.cli`); nothing is written then.
+:mod:`drumflow_base.cli`); nothing is written then.
 """
 
 import argparse
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from drumflow.io import atomic_open, write_json
-from drumflow.profiles import PROFILE_COLUMNS
+from drumflow_base.io import atomic_open, write_json
+from drumflow_base.profile_table import PROFILE_COLUMNS
 from model.equations import _drum_term, flow_angle, flowing_layer_thickness, velocity_profile
 from model.errors import ModelError, ParameterError, ProfileFormatError, UsageError
 from model.fitting import MIN_POINTS, fit_profile
@@ -71,7 +71,7 @@ def build_parser():
 
 
 def main(argv=None):
-    """Entry point; see :func:`drumflow.cli.run_cli` for the error contract."""
+    """Entry point; see :func:`drumflow_base.cli.run_cli` for the error contract."""
     args = build_parser().parse_args(argv)
     return args.handler(args)
 
@@ -347,6 +347,6 @@ def _run_paper_figure(args):
 
 
 if __name__ == "__main__":  # pragma: no cover
-    from drumflow.cli import run_cli
+    from drumflow_base.cli import run_cli
 
     sys.exit(run_cli(main))

@@ -1,12 +1,12 @@
 """Errors raised by :mod:`model`.
 
-All of them derive from :class:`drumflow.errors.DrumflowError`, so the command
+All of them derive from :class:`drumflow_base.errors.DrumflowError`, so the command
 line reports them in one line and exits with status 2. An invalid parameter or
 data value is also a :class:`ValueError`, which is what callers of the equation
 functions expect.
 """
 
-from drumflow.errors import DrumflowError
+from drumflow_base.errors import DrumflowError
 
 
 class ModelError(DrumflowError):

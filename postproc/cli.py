@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drumflow.cli import run_cli
+from drumflow_base.cli import run_cli
 from postproc.dumps import READERS, expand_dump_paths, read_dumps, scan_dumps
 from postproc.errors import GeometryError, SettingsError
 from postproc.geometry import AXES, STANDARD_GRAVITY_SI, DrumGeometry

@@ -1,12 +1,12 @@
 """The errors that :mod:`postproc` raises for bad input or a failed measurement.
 
-Every one derives from :class:`drumflow.errors.DrumflowError`, so that
+Every one derives from :class:`drumflow_base.errors.DrumflowError`, so that
 ``python -m postproc`` reports it as one line on stderr and exits with
 status 2 without writing anything. Errors about a dump name the file and the
 frame (its index in the file and its time step) that caused them.
 """
 
-from drumflow.errors import DrumflowError
+from drumflow_base.errors import DrumflowError
 
 
 class PostprocError(DrumflowError):

@@ -49,7 +49,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from drumflow.profiles import PROFILE_COLUMNS
+from drumflow_base.profile_table import PROFILE_COLUMNS
 from postproc.dumps import DumpFrame, read_dumps, scan_dumps, expand_dump_paths
 from postproc.errors import EmptyStripError, SettingsError
 from postproc.geometry import (
@@ -405,7 +405,7 @@ class DepthProfile:
         """
         import json
 
-        from drumflow.io import atomic_open
+        from drumflow_base.io import atomic_open
 
         csv_path = Path(csv_path)
         json_path = csv_path.with_suffix(".json")

@@ -59,7 +59,7 @@ def plot_snapshot(
     from matplotlib.patches import Circle
     from matplotlib.colors import LogNorm
 
-    from drumflow.io import atomic_open
+    from drumflow_base.io import atomic_open
 
     settings = settings or ProfileSettings()
     if Path(path).suffix.lower() != ".png":

@@ -9,7 +9,7 @@ from snakemake.utils import validate
 
 from dem_cases.schedule import plan_schedule
 from drumflow.campaign import expand_campaign
-from drumflow.errors import DrumflowError
+from drumflow_base.errors import DrumflowError
 
 validate(config, "../../config/schemas/config.schema.yaml")
 

@@ -3,7 +3,7 @@
 import sys
 
 from drumflow.campaign import fit_case
-from drumflow.io import write_json
+from drumflow_base.io import write_json
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long as the job
 p = snakemake.params

@@ -3,7 +3,7 @@
 The truth is the prescribed profile smoothed by the same kernel, computed by
 quadrature in :meth:`SyntheticDrum.expected_profile`, and shifted by the
 measured surface offset (the surface search is tested on its own in
-test_postproc_geometry.py). Tolerances are a few block standard errors plus
+test_geometry.py). Tolerances are a few block standard errors plus
 a small relative allowance, from the deviations measured when this was
 written (given per test).
 """

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from workflow_helpers import CONFIG_DIR, run_snakemake, snakemake_command
+from tests.workflow.workflow_helpers import CONFIG_DIR, run_snakemake, snakemake_command
 
 pytestmark = [pytest.mark.workflow, pytest.mark.dem]
 

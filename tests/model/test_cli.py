@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from drumflow.cli import run_cli
+from drumflow_base.cli import run_cli
 from model import velocity_profile
 from model.cli import PROFILE_COLUMNS, main
 from model.synthetic import depth_grid, synthetic_profile

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 
-from workflow_helpers import REPO, run_snakemake, write_config
+from tests.workflow.workflow_helpers import REPO, run_snakemake, write_config
 
 pytestmark = [pytest.mark.workflow, pytest.mark.dem]
 

@@ -9,7 +9,7 @@ import argparse
 import sys
 from collections.abc import Callable, Sequence
 
-from drumflow.errors import DrumflowError
+from drumflow_base.errors import DrumflowError
 
 EXIT_USAGE = 2
 

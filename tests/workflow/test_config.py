@@ -5,7 +5,7 @@ import copy
 import pytest
 import yaml
 
-from workflow_helpers import CONFIG_DIR, run_snakemake, write_config
+from tests.workflow.workflow_helpers import CONFIG_DIR, run_snakemake, write_config
 
 
 BENCHMARK_CONFIGS = sorted((CONFIG_DIR.parent / "benchmarks").glob("*.yaml"))

@@ -5,7 +5,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from workflow_helpers import REPO, SNAKEMAKE
+from tests.workflow.workflow_helpers import REPO, SNAKEMAKE
 
 ALLOWED = "Specify a conda environment or container for each rule."
 

@@ -6,9 +6,9 @@ import stat
 
 import pytest
 
-from drumflow.cli import ArgumentParser, run_cli
-from drumflow.errors import DrumflowError
-from drumflow.io import atomic_open, write_json
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.errors import DrumflowError
+from drumflow_base.io import atomic_open, write_json
 
 
 def test_a_failed_write_leaves_nothing(tmp_path):
