@@ -19,15 +19,11 @@ from drumflow_base.profile_table import PROFILE_COLUMNS
 from model.equations import _drum_term, flow_angle, flowing_layer_thickness, velocity_profile
 from model.errors import ModelError, ParameterError, ProfileFormatError, UsageError
 from model.fitting import MIN_POINTS, fit_profile
+from model.paper import PAPER, PAPER_OMEGAS
 from model.regimes import resolved_depths
 
 FRAME_COLUMNS = {"bed": ("velocity_rel", "velocity_rel_err"), "lab": ("velocity", "velocity_err")}
 
-#: The published values behind the theory curves of Fig. 2 (Eqs. 14, 16 and 17).
-PAPER = {"p": 32.6, "gamma0": 0.63, "lam": 3.62, "H": 75.0, "phi_M_deg": 27.5}
-#: The paper does not list the rotation rates of its profiles; these span its
-#: small-Omega range, theta from Phi_M to about 35 degrees.
-PAPER_OMEGAS = (0.0005, 0.001, 0.002, 0.003, 0.004)
 
 FRAME_HELP = (
     "velocity frame to fit (default: bed). 'bed' fits velocity_rel, the lab velocity minus the measured "
@@ -298,21 +294,20 @@ def paper_figure_values(omegas, form="asymptotic"):
 
 def _run_paper_figure(args):
     import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
 
     rows = paper_figure_values(args.omega, args.form)
     g0, lam, H, p = PAPER["gamma0"], PAPER["lam"], PAPER["H"], PAPER["p"]
     phi_M = math.radians(PAPER["phi_M_deg"])
 
-    fig, (ax_a, ax_b, ax_c) = plt.subplots(1, 3, figsize=(13.5, 4.2), constrained_layout=True)
+    fig = Figure(figsize=(13.5, 4.2), layout="constrained")
+    ax_a, ax_b, ax_c = fig.subplots(1, 3)
     w = np.linspace(0.0, 1.15 * max(args.omega), 200)
     ax_a.plot(w, flow_angle(w, phi_M=phi_M, p=p), color="k", lw=1.5, label=rf"Eq. 14, $p$={p:g}, $\Phi_M$={PAPER['phi_M_deg']:g}$^\circ$")
     R_top = max(r["R"] for r in rows)
     z = np.linspace(-max(15.0, 3.0 * R_top), 0.0, 600)  # lab frame: the flowing layer and the bed below it
     z_deep = np.linspace(-(R_top + 14.0 * lam), 0.0, 800)  # creep down to ~1e-5
-    colors = plt.cm.viridis(np.linspace(0.0, 0.85, len(rows)))
+    colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.85, len(rows)))
     for row, color in zip(rows, colors, strict=True):
         ax_a.plot(row["omega"], row["theta"], "o", color=color)
         label = rf"$\Omega$={row['omega']:g}, $R$={row['R']:.2f}"
@@ -336,7 +331,6 @@ def _run_paper_figure(args):
     )
     with atomic_open(args.output, "wb") as handle:
         fig.savefig(handle, format="png", dpi=130)
-    plt.close(fig)
 
     print(f"Fig. 2 theory curves: p={p:g}, Phi_M={PAPER['phi_M_deg']:g} deg, gamma0={g0:g}, lam={lam:g}, H={H:g}, R from Eq. 17 ({args.form})")
     print(f"{'omega':>10} {'R':>10} {'theta_rad':>10} {'theta_deg':>10}")

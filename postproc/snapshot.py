@@ -51,10 +51,7 @@ def plot_snapshot(
     dict
         theta_deg, surface offset, drum radius and the frame's label.
     """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure
     from matplotlib.collections import EllipseCollection
     from matplotlib.patches import Circle
     from matplotlib.colors import LogNorm
@@ -77,7 +74,8 @@ def plot_snapshot(
     if speed_range is None:
         top = float(np.max(speed)) if speed.size else 1.0
         speed_range = (max(top * 1e-4, 1e-6), max(top, 1e-5))
-    fig, ax = plt.subplots(figsize=(6.4, 6.0), constrained_layout=True)
+    fig = Figure(figsize=(6.4, 6.0), layout="constrained")
+    ax = fig.subplots()
     order = np.argsort(plane.A)  # draw the far grains first
     discs = EllipseCollection(
         2 * plane.radius[order],
@@ -126,7 +124,6 @@ def plot_snapshot(
     cbar.set_label("speed |v| (sqrt(g d))")
     with atomic_open(path, "wb") as handle:
         fig.savefig(handle, format="png", dpi=dpi)
-    plt.close(fig)
     return {
         "theta_deg": surface.theta_deg,
         "surface_offset": surface.offset,

@@ -152,7 +152,7 @@ def chromium():
 
 
 def test_the_report_shows_its_figures_and_tables_in_chromium(smoke, chromium):
-    from drumflow.report import check_report
+    from drumflow.report.browser_check import check_report
 
     workdir = smoke["workdir"]
     case = sorted(p.name for p in (workdir / "results" / "render_deck").iterdir())[-1]

@@ -1,8 +1,8 @@
-"""Glue: the campaign figures, parameter table and verdicts of the report (drumflow.report)."""
+"""Glue: the campaign figures, parameter table and verdicts of the report (drumflow.report.campaign_figures)."""
 
 import sys
 
-from drumflow import report
+from drumflow.report import campaign_figures as report
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long as the job
 report.plot_flow_angle(snakemake.input.campaign, snakemake.output.theta)

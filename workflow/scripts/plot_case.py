@@ -1,8 +1,8 @@
-"""Glue: the per-case figures and diagnostics table of the report (drumflow.report)."""
+"""Glue: the per-case figures and diagnostics table of the report (drumflow.report.case_figures)."""
 
 import sys
 
-from drumflow import report
+from drumflow.report import case_figures as report
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long as the job
 i, o, case = snakemake.input, snakemake.output, snakemake.wildcards.case

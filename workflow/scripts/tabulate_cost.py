@@ -3,7 +3,7 @@
 import sys
 
 from drumflow.campaign import cost_table
-from drumflow.report import cost_table_html
+from drumflow.report.campaign_figures import cost_table_html
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long as the job
 files = {rule: dict(zip(snakemake.params.cases, snakemake.input[rule], strict=True))

@@ -1,86 +1,15 @@
-"""drumflow.campaign: the case table from a config, and the campaign fits on profiles with known answers."""
+"""drumflow.campaign.fits: the per-case and campaign fits on profiles with known answers."""
 
 import json
 import math
 
 import numpy as np
 import pandas as pd
-import pytest
 from numpy.testing import assert_allclose
 
-from dem_cases.errors import SceneError
-from drumflow.campaign import (
-    CampaignError,
-    apply_overrides,
-    cost_table,
-    expand_campaign,
-    fit_campaign_cases,
-    fit_case,
-    load_case_fits,
-)
+from drumflow.campaign.fits import fit_campaign_cases, fit_case, load_case_fits
+from drumflow.campaign.verdicts import judge_claims
 from model import flowing_layer_thickness, velocity_profile
-
-
-def test_a_sweep_gives_one_named_case_per_combination():
-    campaign = {"name": "c", "set": {}, "groups": [
-        {"scene": "smoke", "label": "h10", "set": {"grains.restitution": 0.5},
-         "sweep": {"drum.omega": [0.02, 0.03], "drum.radius": [10.0, 12.0]}},
-    ]}
-    cases = expand_campaign(campaign)
-    assert [c.name for c in cases] == [
-        "c_h10_omega0.02_radius10", "c_h10_omega0.02_radius12", "c_h10_omega0.03_radius10", "c_h10_omega0.03_radius12",
-    ]
-    assert cases[3].scene.drum.omega == 0.03 and cases[3].scene.drum.radius == 12.0
-    assert all(c.scene.grains.restitution == 0.5 for c in cases)
-
-
-def test_cases_that_differ_in_omega_alone_share_a_series():
-    campaign = {"name": "c", "groups": [
-        {"scene": "smoke", "label": "h10", "sweep": {"drum.omega": [0.02, 0.03], "grains.restitution": [0.3, 0.9]}},
-        {"scene": "smoke", "label": "more", "set": {"grains.restitution": 0.3, "seed": 7},
-         "sweep": {"drum.omega": [0.04]}},
-    ]}
-    series = {c.name: c.series for c in expand_campaign(campaign)}
-    assert series == {
-        "c_h10_omega0.02_restitution0.3": "c_h10_restitution0.3",
-        "c_h10_omega0.02_restitution0.9": "c_h10_restitution0.9",
-        "c_h10_omega0.03_restitution0.3": "c_h10_restitution0.3",
-        "c_h10_omega0.03_restitution0.9": "c_h10_restitution0.9",
-        "c_more_omega0.04": "c_h10_restitution0.3",   # the same drum and grains, another seed
-    }
-
-
-def test_campaign_set_applies_to_every_group_and_a_group_overrides_it():
-    campaign = {"name": "c", "set": {"grains.restitution": 0.5}, "groups": [
-        {"scene": "smoke", "label": "a"},
-        {"scene": "smoke", "label": "b", "set": {"grains.restitution": 0.7}},
-    ]}
-    restitution = {c.name: c.scene.grains.restitution for c in expand_campaign(campaign)}
-    assert restitution == {"c_a": 0.5, "c_b": 0.7}
-
-
-def test_without_a_sweep_a_group_is_one_case():
-    cases = expand_campaign({"name": "c", "groups": [{"scene": "default"}]})
-    assert [c.name for c in cases] == ["c_default"]
-
-
-def test_two_groups_with_the_same_names_are_refused():
-    group = {"scene": "smoke", "sweep": {"drum.omega": [0.02]}}
-    with pytest.raises(CampaignError, match="c_smoke_omega0.02.*label"):
-        expand_campaign({"name": "c", "groups": [group, group]})
-
-
-def test_a_bad_scene_value_names_the_case_and_the_field():
-    with pytest.raises(SceneError, match=r"case c_smoke_omega-1.*drum\.omega=-1"):
-        expand_campaign({"name": "c", "groups": [{"scene": "smoke", "sweep": {"drum.omega": [-1]}}]})
-
-
-def test_overrides_set_nested_fields_and_refuse_to_pass_through_a_value():
-    data = {"drum": {"omega": 0.01}, "seed": 1}
-    assert apply_overrides(data, {"phases.average": {"seconds": 2.0}})["phases"] == {"average": {"seconds": 2.0}}
-    assert data == {"drum": {"omega": 0.01}, "seed": 1}
-    with pytest.raises(CampaignError, match="'seed.value' passes through 'seed'"):
-        apply_overrides(data, {"seed.value": 3})
 
 
 GAMMA0, LAM, H = 0.5, 2.0, 20.0
@@ -155,7 +84,7 @@ def test_eq14_is_fitted_to_each_series_apart(tmp_path):
     assert_allclose([angle["by_series"]["soft"]["phi_M"], angle["by_series"]["soft"]["p"]], [phi_other, p_other],
                     rtol=1e-6)
     assert {row["case"]: row["series"] for row in result["cases"]}["soft_omega0.01"] == "soft"
-    verdict = {v["claim"]: v for v in result["verdicts"]}["theta = Phi_M + p Omega (Eq. 14)"]
+    verdict = {v["claim"]: v for v in judge_claims(result)}["theta = Phi_M + p Omega (Eq. 14)"]
     assert verdict["verdict"] == "supported"
     assert "4 rates of series main" in verdict["evidence"] and "1 other series" in verdict["evidence"]
 
@@ -168,18 +97,6 @@ def test_a_campaign_too_small_for_eq14_says_why_instead_of_failing(tmp_path):
     assert result["flow_angle"]["status"] == "failed"
     assert "at least 3 points" in result["flow_angle"]["reason"]
     assert result["thickness_scaling"]["status"] == "failed"
-
-
-def test_cost_table_reads_snakemake_benchmarks(tmp_path):
-    header = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
-    paths = {}
-    for case, seconds in (("a", 10.0), ("b", 20.0)):
-        path = tmp_path / f"{case}.tsv"
-        path.write_text(header + f"{seconds}\t0:00:10\t100.5\t200\t90\t95\t0\t1\t180\t{2 * seconds}\n")
-        paths[case] = path
-    table = cost_table({"run_liggghts": paths})
-    assert table["cpu_s"].tolist() == [20.0, 40.0]
-    assert table["wall_s"].sum() == 30.0
 
 
 def test_a_profile_lost_in_its_noise_says_so_and_what_to_do(tmp_path):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from drumflow.report import main
+from drumflow.report.browser_check import main
 
 
 def test_a_missing_report_is_named(tmp_path, capsys):

@@ -4,7 +4,7 @@ import copy
 
 import pytest
 
-from drumflow.campaign import judge_claims
+from drumflow.campaign.verdicts import judge_claims
 
 
 def case(R, slope, theta, *, restitution=0.6, omega=0.02, decades=2.5, r2=0.999, linear_r2=0.999, status="fitted"):

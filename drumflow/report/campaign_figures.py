@@ -1,0 +1,168 @@
+r"""The report's campaign figures and tables.
+
+For the campaign: theta against Omega (Eq. 14), R against H Omega^(1/2)
+(Eq. 17), the verdicts on the model's claims, the fitted parameters beside
+the paper's, and the cost of each rule.
+
+Every function takes plain paths or data and writes one file atomically.
+"""
+
+import html
+import math
+
+import numpy as np
+import pandas as pd
+
+from drumflow.report._figures import PAPER_STYLE, new_figure, read_json, save_figure
+from drumflow.report.html import format_number, format_pm, html_table, write_page
+from model import flow_angle
+from model.paper import PAPER
+
+__all__ = ["cost_table_html", "parameter_table", "plot_flow_angle", "plot_thickness", "verdict_table"]
+
+PAPER_OMEGA_MAX = 0.005
+"""The largest rotation rate (sqrt(g/d)) of the paper's Fig. 2a, where its Eq. 14 line is drawn."""
+
+
+def plot_flow_angle(campaign_json, output) -> None:
+    """theta against Omega: the DEM points, this project's Eq. 14 fit and the paper's Fig. 2a line."""
+    data = read_json(campaign_json)
+    cases = [c for c in data["cases"] if c.get("theta_deg") is not None]
+    fit = data["flow_angle"]
+    main = fit.get("series")
+    series = sorted({c.get("series") for c in cases}, key=lambda name: (name != main, str(name)))
+    fig, ax = new_figure(figsize=(7, 5))
+    for index, name in enumerate(series):
+        members = [c for c in cases if c.get("series") == name]
+        label = "DEM (free-surface angle at the centre)" if len(series) == 1 else f"DEM, series {name}"
+        ax.errorbar([c["omega"] for c in members], np.radians([c["theta_deg"] for c in members]),
+                    yerr=np.radians([c.get("theta_err_deg") or 0.0 for c in members]), fmt="osD^v"[index % 5],
+                    color=f"C{(0, 2, 4, 5, 6)[index % 5]}", label=label)
+    omega_max = max([c["omega"] for c in cases], default=0.0)
+    w = np.linspace(0.0, 1.15 * max(omega_max, 0.004), 200)
+    if fit["status"] == "fitted":
+        ax.plot(w, flow_angle(w, phi_M=min(max(fit["phi_M"], 1e-6), 1.5), p=max(fit["p"], 0.0)), color="C3",
+                label=rf"fit, Eq. 14{'' if len(series) == 1 else f' to {main}'}: "
+                      rf"$\Phi_M$={fit['phi_M_deg']:.1f}$\pm${fit['phi_M_err_deg']:.1f}$^\circ$, "
+                      rf"$p$={fit['p']:.3g}$\pm${fit['p_err']:.2g}")
+    w_paper = np.linspace(0.0, PAPER_OMEGA_MAX, 50)
+    ax.plot(w_paper, flow_angle(w_paper, phi_M=math.radians(PAPER["phi_M_deg"]), p=PAPER["p"]), **PAPER_STYLE,
+            label=rf"paper Fig. 2a: $\Phi_M$={PAPER['phi_M_deg']}$^\circ$, $p$={PAPER['p']} (over its $\Omega$ range)")
+    ax.set(xlabel=r"$\Omega$ (units of $\sqrt{g/d}$)", ylabel=r"$\theta$ (rad)", title=r"Flow angle against rotation rate (Eq. 14)")
+    ax.legend(fontsize=8)
+    save_figure(fig, output)
+
+
+def plot_thickness(campaign_json, output) -> None:
+    """R against H Omega^(1/2): fitted R of every case, Eq. 17 with the shared gamma0 and with the paper's."""
+    data = read_json(campaign_json)
+    rows = [c for c in data["cases"] if c.get("R_shared") is not None]
+    fig, ax = new_figure(figsize=(7, 5))
+    x_max = 1.0
+    if rows:
+        x = np.array([c["H"] * math.sqrt(c["omega"]) for c in rows])
+        x_max = x.max()
+        ax.errorbar(x, [c["R_shared"] for c in rows], yerr=[c["R_shared_err"] for c in rows], fmt="o", color="C0",
+                    label=r"DEM, $R$ of the shared fit ($\dot\gamma_0$, $\lambda$ shared)")
+        single = [(xi, c["R"], c["R_err"]) for xi, c in zip(x, rows, strict=True) if c.get("R") is not None]
+        if single:
+            xs, rs, es = zip(*single, strict=True)
+            ax.errorbar(xs, rs, yerr=es, fmt="s", mfc="none", color="C0", alpha=0.6, label=r"DEM, $R$ of each case's own fit")
+    xx = np.linspace(0.0, 1.15 * x_max, 50)
+    shared = data["shared"]
+    if shared.get("gamma0"):
+        ax.plot(xx, math.sqrt(4.0 / (3.0 * shared["gamma0"])) * xx, color="C3",
+                label=rf"Eq. 17 with the shared fit's $\dot\gamma_0$={shared['gamma0']:.3g}")
+    scaling = data["thickness_scaling"]
+    if scaling["status"] == "fitted":
+        ax.plot(xx, scaling["slope"] * xx, color="C1", lw=1.0,
+                label=rf"$R = c\,H\Omega^{{1/2}}$, $c$={scaling['slope']:.3g}$\pm${scaling['slope_err']:.2g}")
+    ax.plot(xx, math.sqrt(4.0 / (3.0 * PAPER["gamma0"])) * xx, **PAPER_STYLE,
+            label=rf"paper: Eq. 17 with $\dot\gamma_0$={PAPER['gamma0']}")
+    ax.set(xlabel=r"$H\,\Omega^{1/2}$ (units of $d\,(g/d)^{1/4}$)", ylabel=r"$R$ (units of $d$)",
+           title="Flowing-layer thickness against Eq. 17", xlim=(0, None), ylim=(0, None))
+    ax.legend(fontsize=8)
+    save_figure(fig, output)
+
+
+VERDICT_COLOURS = {"supported": "#d7f0d7", "partly supported": "#fbeec6", "not supported": "#f6d0d0",
+                   "not tested": "#e8e8e8"}
+
+
+def verdict_table(campaign_json, output) -> None:
+    """The model's claims, each with the campaign's verdict and the numbers behind it."""
+    data = read_json(campaign_json)
+    rows = []
+    for item in data["verdicts"]:
+        colour = VERDICT_COLOURS.get(item["verdict"], "#ffffff")
+        rows.append([html.escape(item["claim"]),
+                     f'<span style="background:{colour};padding:2px 6px">{html.escape(item["verdict"])}</span>',
+                     html.escape(item["evidence"])])
+    body = html_table(rows, ["claim of the model", "verdict", "evidence from this campaign"],
+                  caption="Does the DEM back the model?")
+    body += ("<p>Thresholds (drumflow.campaign): the creep counts as exponential over at least 2 decades with "
+             "r&sup2; &ge; 0.98, the flowing layer as linear with r&sup2; &ge; 0.99; a dependence of the slope on "
+             "R, &theta; or the restitution counts when its fitted trend exceeds 3 standard errors; Eq. 14 holds "
+             "when a straight line fits &theta;(&Omega;) with &chi;&sup2;/dof &le; 4, and Eq. 17 when the fitted "
+             "R = c H &Omega;<sup>1/2</sup> has c within 20% of (4 / 3&gamma;&#775;<sub>0</sub>)<sup>1/2</sup>. "
+             "&ldquo;Not tested&rdquo; means the campaign does not vary what the claim is about.</p>")
+    write_page(output, "Verdicts", body)
+
+
+def parameter_table(campaign_json, output) -> None:
+    """The fitted parameters with their errors, beside the paper's values, and one row per case."""
+    data = read_json(campaign_json)
+    shared, angle, scaling = data["shared"], data["flow_angle"], data["thickness_scaling"]
+
+    def status(part):
+        return "" if part["status"] == "fitted" else f"{part['status']}: {html.escape(str(part.get('reason')))}"
+
+    series = f"series {html.escape(str(angle.get('series')))}" if len(angle.get("by_series", {})) > 1 else ""
+    angle_note = "; ".join(part for part in (series, status(angle)) if part)
+
+    rows = [
+        ["&gamma;&#775;<sub>0</sub> (&radic;(g/d)), shared", format_pm(shared.get("gamma0"), shared.get("gamma0_err")), "0.63", status(shared)],
+        ["&lambda; (d), shared", format_pm(shared.get("lam"), shared.get("lam_err")), "3.62", status(shared)],
+        ["&chi;&sup2;/dof of the shared fit", format_number(shared.get("chi2_red")), "", ""],
+        ["&Phi;<sub>M</sub> (deg), Eq. 14", format_pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5", angle_note],
+        ["p (rad per &radic;(g/d)), Eq. 14", format_pm(angle.get("p"), angle.get("p_err")), "32.6", angle_note],
+        ["c in R = c H &Omega;<sup>1/2</sup>", format_pm(scaling.get("slope"), scaling.get("slope_err")),
+         f"{math.sqrt(4 / (3 * PAPER['gamma0'])):.3g} (Eq. 17)", status(scaling)],
+        ["&gamma;&#775;<sub>0</sub> = 4 / (3 c&sup2;)", format_pm(scaling.get("gamma0_from_slope"), scaling.get("gamma0_from_slope_err")),
+         "0.63", ""],
+    ]
+    body = html_table(rows, ["parameter", "this campaign", "paper (Fig. 2)", "note"], caption="Campaign fit")
+    case_rows = []
+    for c in data["cases"]:
+        case_rows.append([
+            html.escape(c["case"]), format_number(c["omega"]), format_number(c["H"]), format_number(c.get("restitution")),
+            format_pm(c.get("theta_deg"), c.get("theta_err_deg")),
+            format_pm(c.get("gamma0"), c.get("gamma0_err")), format_pm(c.get("slope"), c.get("slope_err")),
+            format_pm(c.get("lam"), c.get("lam_err")), format_pm(c.get("R"), c.get("R_err")),
+            format_pm(c.get("R_shared"), c.get("R_shared_err")), format_number(c.get("R_eq17_shared"), 3), format_number(c.get("chi2_red"), 3),
+            html.escape(c["status"]),
+        ])
+    header = ["case", "&Omega;", "H", "e", "&theta; (deg)", "&gamma;&#775;<sub>0</sub>", "layer slope", "&lambda;",
+              "R (own fit)", "R (shared fit)", "R (Eq. 17)", "&chi;&sup2;/dof", "own fit"]
+    body += "<br>" + html_table(case_rows, header, caption="Cases")
+    body += ("<p>Own fit: Eq. 11 fitted to the case's bed-frame velocity alone. Layer slope: the straight-line fit "
+             "of the flowing layer (the linear regime), which the verdicts on &gamma;&#775;<sub>0</sub> use; e: the "
+             "restitution. Shared fit: &gamma;&#775;<sub>0</sub> and "
+             "&lambda; common to every case, one R per case (the paper's Fig. 2b procedure). R (Eq. 17): "
+             "H (4&Omega; / 3&gamma;&#775;<sub>0</sub>)<sup>1/2</sup> with the shared &gamma;&#775;<sub>0</sub>. "
+             "Errors are one standard error, widened by the Birge ratio.</p>")
+    write_page(output, "Campaign parameters", body)
+
+
+def cost_table_html(table: pd.DataFrame, output) -> None:
+    """CPU and wall seconds per rule (totals) and per job, from the benchmark files."""
+    totals = table.groupby("rule", sort=False)[["cpu_s", "wall_s"]].sum().reset_index()
+    total_rows = [[html.escape(r.rule), f"{r.cpu_s:.1f}", f"{r.wall_s:.1f}"] for r in totals.itertuples()]
+    total_rows.append(["<b>all</b>", f"<b>{totals.cpu_s.sum():.1f}</b>", f"<b>{totals.wall_s.sum():.1f}</b>"])
+    body = html_table(total_rows, ["rule", "CPU s", "wall s"], caption="Cost per rule, summed over cases")
+    job_rows = [[html.escape(r.rule), html.escape(r.case), f"{r.cpu_s:.1f}", f"{r.wall_s:.1f}", format_number(r.max_rss_mb, 4)]
+                for r in table.itertuples()]
+    body += "<br>" + html_table(job_rows, ["rule", "case", "CPU s", "wall s", "max RSS (MB)"], caption="Cost per job")
+    body += ("<p>From Snakemake's benchmark files: CPU time of the job and its child processes (LIGGGHTS' MPI ranks "
+             "included), and wall time. A resumed LIGGGHTS run counts only its last attempt.</p>")
+    write_page(output, "Cost", body)
