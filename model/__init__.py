@@ -2,7 +2,8 @@
 
 Bonamy & Mills, "Diphasic non-local model for granular surface flows", EPL
 (2003). Equations live in :mod:`model.equations`, one function per equation;
-fits of measured profiles in :mod:`model.fitting`, with the model-free regime
+fits of measured profiles in :mod:`model.fitting`, one profile file to its
+fit record in :mod:`model.profile_fit`, with the model-free regime
 fits of :mod:`model.regimes`; the command line in :mod:`model.cli`.
 
 Everything is dimensionless as in the paper: lengths in grain diameters d,
@@ -28,10 +29,12 @@ from model.fitting import (
     fit_flow_angle,
     fit_profile,
 )
+from model.profile_fit import FitRows, fit_profile_file, select_fit_rows
 from model.regimes import ExponentialRegime, LinearRegime, Regimes, resolved_depths
 
 __all__ = [
     "CampaignFit",
+    "FitRows",
     "CampaignProfile",
     "ExponentialRegime",
     "FitError",
@@ -42,6 +45,8 @@ __all__ = [
     "fit_campaign",
     "fit_flow_angle",
     "fit_profile",
+    "fit_profile_file",
+    "select_fit_rows",
     "resolved_depths",
     "ModelError",
     "ParameterError",

@@ -1,29 +1,25 @@
 """The command line of the model package: ``python -m model fit`` and ``paper-figure``.
 
-This module owns reading the profile CSV written by postproc (and its sidecar
-JSON), the layout of FIT.json, and the redrawing of the paper's Fig. 2. Errors
-in the input are reported in one line on stderr with exit status 2 (see
-:mod:`drumflow_base.cli`); nothing is written then.
+``fit`` writes the fit record of :func:`model.profile_fit.fit_profile_file`,
+the same record the workflow's ``fit_profile`` rule writes; ``paper-figure``
+redraws the theory curves of the paper's Fig. 2. Bad input (a malformed
+profile, a bad flag) is one line on stderr with exit status 2 (see
+:mod:`drumflow_base.cli`), and nothing is written then; a profile that reads
+but cannot be fitted (too few rows resolve it) writes its record with
+``status: failed`` and exits with 1.
 """
 
 import argparse
-import json
 import math
 import sys
-from pathlib import Path
 
 import numpy as np
 
 from drumflow_base.io import atomic_open, write_json
-from drumflow_base.profile_table import PROFILE_COLUMNS
-from model.equations import _drum_term, flow_angle, flowing_layer_thickness, velocity_profile
-from model.errors import ModelError, ParameterError, ProfileFormatError, UsageError
-from model.fitting import MIN_POINTS, fit_profile
+from model.equations import flow_angle, flowing_layer_thickness, velocity_profile
+from model.errors import ParameterError, UsageError
 from model.paper import PAPER, PAPER_OMEGAS
-from model.regimes import resolved_depths
-
-FRAME_COLUMNS = {"bed": ("velocity_rel", "velocity_rel_err"), "lab": ("velocity", "velocity_err")}
-
+from model.profile_fit import DEFAULT_WALL_MARGIN, fit_profile_file
 
 FRAME_HELP = (
     "velocity frame to fit (default: bed). 'bed' fits velocity_rel, the lab velocity minus the measured "
@@ -48,11 +44,14 @@ def build_parser():
 
     fit = sub.add_parser("fit", help="fit gamma0, lam and R to a profile CSV and write FIT.json")
     fit.add_argument("profiles", metavar="PROFILES.csv", help="profile CSV from postproc (z, velocity, velocity_err, ..., velocity_rel, velocity_rel_err)")
-    fit.add_argument("--omega", type=float, help="drum rotation rate in sqrt(g/d) (default: 'omega' of the sidecar PROFILES.json)")
-    fit.add_argument("--H", type=float, help="drum radius in grain diameters (default: 'drum_radius' of the sidecar)")
+    fit.add_argument("--omega", type=_positive, help="drum rotation rate in sqrt(g/d) (default: 'omega' of the sidecar PROFILES.json)")
+    fit.add_argument("--H", type=_positive, help="drum radius in grain diameters (default: 'drum_radius' of the sidecar)")
     fit.add_argument("--form", choices=("asymptotic", "full"), default="asymptotic", help="profile form (default: asymptotic, the paper's Eqs. 11/16)")
     fit.add_argument("--frame", choices=("bed", "lab"), default="bed", help=FRAME_HELP)
-    fit.add_argument("--noise-floor", type=float, metavar="V",
+    fit.add_argument("--wall-margin", type=_depth, default=DEFAULT_WALL_MARGIN, metavar="D",
+                     help=f"depth (d) above the deepest row left out of the fit: the grains there slip on the drum wall"
+                          f" (default: {DEFAULT_WALL_MARGIN:g}, as the workflow's fit.wall_margin)")
+    fit.add_argument("--noise-floor", type=_velocity_floor, metavar="V",
                      help="velocity (sqrt(g d)) below which the creep is not resolved; the fit stops at the first"
                           " depth where v falls to 3 floors (default: 'noise_floor' of the sidecar; 0 keeps every row)")
     fit.add_argument("-o", "--output", required=True, metavar="FIT.json", help="output JSON, written atomically")
@@ -72,205 +71,59 @@ def main(argv=None):
     return args.handler(args)
 
 
-# --- reading --------------------------------------------------------------------------------
-
-
-def read_sidecar(csv_path):
-    """The sidecar ``PROFILES.json`` beside ``PROFILES.csv`` as a dict, or None if absent."""
-    path = Path(csv_path).with_suffix(".json")
-    if not path.is_file():
-        return None, None
-    try:
-        data = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        msg = f"{path}: not readable as JSON ({exc})"
-        raise ProfileFormatError(msg) from None
-    if not isinstance(data, dict):
-        msg = f"{path}: expected a JSON object, got {type(data).__name__}"
-        raise ProfileFormatError(msg)
-    return data, path
-
-
-def _sidecar_number(sidecar, path, key):
-    if sidecar is None or sidecar.get(key) is None:
-        return None
-    value = sidecar[key]
-    if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-        msg = f"{path}: key {key!r} must be a finite number, got {value!r}"
-        raise ProfileFormatError(msg)
-    return float(value)
-
-
-def read_profile_csv(path, columns):
-    """Read `columns` of a profile CSV as float64 arrays, checking every value.
-
-    Raises
-    ------
-    ProfileFormatError
-        Naming the file and the column (and line) at fault: missing file or
-        column, non-numeric, NaN or inf values, too few rows, z > 0 or error
-        bars <= 0.
-    """
-    import pandas as pd
-
-    path = Path(path)
-    if not path.is_file():
-        msg = f"{path}: no such file"
-        raise ProfileFormatError(msg)
-    try:
-        table = pd.read_csv(path, dtype=str, keep_default_na=False, skipinitialspace=True)
-    except pd.errors.EmptyDataError:
-        msg = f"{path}: empty file; expected a header with the columns {', '.join(PROFILE_COLUMNS)}"
-        raise ProfileFormatError(msg) from None
-    except (pd.errors.ParserError, UnicodeDecodeError) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        msg = f"{path}: not a valid CSV ({first})"
-        raise ProfileFormatError(msg) from None
-    missing = [c for c in columns if c not in table.columns]
-    if missing:
-        msg = f"{path}: missing column {missing[0]!r} (found: {', '.join(map(str, table.columns))})"
-        raise ProfileFormatError(msg)
-    if len(table) < MIN_POINTS:
-        msg = f"{path}: {len(table)} data row(s), a fit needs at least {MIN_POINTS}"
-        raise ProfileFormatError(msg)
-    out = {}
-    for column in columns:
-        text = table[column].astype(str).str.strip()
-        values = np.empty(len(text))
-        for i, item in enumerate(text):
-            try:
-                values[i] = float(item)
-            except ValueError:
-                shown = item if item else "(empty)"
-                msg = f"{path}: column {column!r} has a non-numeric value {shown!r} on line {i + 2}"
-                raise ProfileFormatError(msg) from None
-            if not math.isfinite(values[i]):
-                msg = f"{path}: column {column!r} has {item!r} on line {i + 2}; every value must be finite"
-                raise ProfileFormatError(msg)
-        out[column] = values
-    # Rows above the free surface (z > 0: the saltating grains) lie outside
-    # the model's domain and are left out of the fit, not refused.
-    below = out["z"] <= 0.0
-    if np.count_nonzero(below) < MIN_POINTS:
-        msg = (f"{path}: {int(np.count_nonzero(below))} row(s) with z <= 0 below the free surface,"
-               f" a fit needs at least {MIN_POINTS}")
-        raise ProfileFormatError(msg)
-    lines = np.flatnonzero(below) + 2
-    out = {column: values[below] for column, values in out.items()}
-    out["rows_above_surface"] = int(np.count_nonzero(~below))
-    for column in columns:
-        if column.endswith("_err") and not np.all(out[column] > 0.0):
-            i = int(np.argmin(out[column]))
-            msg = f"{path}: column {column!r} has {float(out[column][i])!r} on line {lines[i]}; error bars must be > 0"
-            raise ProfileFormatError(msg)
-    return out
-
-
 # --- fit ------------------------------------------------------------------------------------
 
 
-def _summary(fit, omega, H, sidecar):
-    """Verdict-friendly comparison of the model fit with its model-free regimes."""
-    exp, lin = fit.regimes.exponential, fit.regimes.linear
-    if fit.degenerate:
-        verdict = "degenerate"
-    elif not fit.converged:
-        verdict = "not converged"
-    else:
-        verdict = "fitted"
-    out = {"verdict": verdict, "reason": fit.reason}
-    model_decay = None if fit.lam is None else fit.lam / 2.0
-    out["decay_length_model"] = model_decay
-    out["decay_length_measured"] = None if exp is None else exp.decay_length
-    out["decay_length_ratio"] = None if (exp is None or model_decay is None) else exp.decay_length / model_decay
-    out["slope_model"] = fit.gamma0
-    out["slope_measured"] = None if lin is None else lin.slope
-    out["slope_ratio"] = None if (lin is None or not fit.gamma0) else lin.slope / fit.gamma0
-    R17 = None
-    if fit.gamma0 and omega and H:
-        try:
-            R17 = flowing_layer_thickness(H=H, omega=omega, gamma0=fit.gamma0)
-        except ParameterError:
-            R17 = None
-    out["R_eq17"] = R17
-    out["R_over_R_eq17"] = None if (R17 is None or fit.R is None) else fit.R / R17
-    if sidecar is not None:
-        for key in ("theta_deg", "theta_err_deg", "bed_omega"):
-            if isinstance(sidecar.get(key), int | float) and not isinstance(sidecar.get(key), bool):
-                out[key] = float(sidecar[key])
-    return out
+def _velocity_floor(text):
+    """The --noise-floor value: a finite velocity >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a finite velocity >= 0 (sqrt(g d)), 0 keeps every row")
+    return value
+
+
+def _depth(text):
+    """The --wall-margin value: a finite depth >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value >= 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a finite depth >= 0 (grain diameters)")
+    return value
+
+
+def _positive(text):
+    """--omega and --H: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a finite number > 0")
+    return value
 
 
 def _run_fit(args):
-    sidecar, sidecar_path = read_sidecar(args.profiles)
-    omega, omega_source = args.omega, "flag" if args.omega is not None else None
-    if omega is None:
-        omega = _sidecar_number(sidecar, sidecar_path, "omega")
-        omega_source = "sidecar" if omega is not None else None
-    H, H_source = args.H, "flag" if args.H is not None else None
-    if H is None:
-        H = _sidecar_number(sidecar, sidecar_path, "drum_radius")
-        H_source = "sidecar" if H is not None else None
-    if args.frame == "lab" and (omega is None or H is None):
-        msg = "--frame lab needs --omega and --H (or 'omega' and 'drum_radius' in the sidecar JSON)"
-        raise UsageError(msg)
-    v_col, err_col = FRAME_COLUMNS[args.frame]
-    data = read_profile_csv(args.profiles, ("z", v_col, err_col))
-    floor, floor_source = args.noise_floor, "flag" if args.noise_floor is not None else None
-    if floor is None:
-        floor = _sidecar_number(sidecar, sidecar_path, "noise_floor")
-        floor_source = "sidecar" if floor is not None else None
-    rows_below_floor = 0
-    if floor:
-        if floor < 0.0:
-            raise UsageError(f"--noise-floor {floor!r}: allowed: a velocity >= 0 (sqrt(g d))")
-        y = data[v_col] - (_drum_term(data["z"], omega, H) if args.frame == "lab" else 0.0)
-        keep = resolved_depths(data["z"], y, data[err_col], noise_floor=floor)
-        rows_below_floor = int(np.count_nonzero(~keep))
-        if np.count_nonzero(keep) < MIN_POINTS:
-            msg = (f"{args.profiles}: only {int(np.count_nonzero(keep))} row(s) resolve the profile above the"
-                   f" noise floor {floor:.3g}; a fit needs {MIN_POINTS} (lower --noise-floor, or 0 to keep all)")
-            raise ProfileFormatError(msg)
-        data = {key: (value[keep] if isinstance(value, np.ndarray) else value) for key, value in data.items()}
     try:
-        if args.frame == "lab":
-            fit = fit_profile(data["z"], data[v_col], data[err_col], omega=omega, H=H, form=args.form)
-        else:
-            # Eq. 11 needs no drum radius; the depth to the wall may exceed H when the
-            # surface lies above the axis, which a bound z >= -H would refuse.
-            fit = fit_profile(data["z"], data[v_col], data[err_col], form=args.form)
-    except ModelError as exc:
-        raise type(exc)(f"{args.profiles}: {exc}") from None
-    equation = "Eq. 16" if args.frame == "lab" else "Eq. 11"
-    result = {
-        "input": str(args.profiles),
-        "sidecar": None if sidecar_path is None else str(sidecar_path),
-        "frame": args.frame,
-        "form": args.form,
-        "equation": equation + (" (full form)" if args.form == "full" else ""),
-        "velocity_column": v_col,
-        "rows_above_surface": data["rows_above_surface"],
-        "noise_floor": floor,
-        "noise_floor_source": floor_source,
-        "rows_below_noise_floor": rows_below_floor,
-        "z_fit_min": float(data["z"].min()),
-        "omega": omega,
-        "omega_source": omega_source,
-        "H": H,
-        "H_source": H_source,
-    }
-    fitted = fit.to_dict()
-    for key in ("form", "omega", "H"):
-        fitted.pop(key)
-    result.update(fitted)
-    result["summary"] = _summary(fit, omega, H, sidecar)
-    write_json(args.output, result)
-    if fit.gamma0 is None:
-        print(f"{args.profiles}: degenerate: {fit.reason} -> {args.output}")
+        record = fit_profile_file(args.profiles, omega=args.omega, H=args.H, form=args.form, frame=args.frame,
+                                  wall_margin=args.wall_margin, noise_floor=args.noise_floor)
+    except ParameterError as exc:
+        raise UsageError(str(exc)) from None
+    write_json(args.output, record)
+    fit = record["fit"]
+    if record["status"] == "failed":
+        print(f"{args.profiles}: failed: {record['reason']} -> {args.output}")
+        return 1
+    if fit["gamma0"] is None:
+        print(f"{args.profiles}: {record['status']}: {record['reason']} -> {args.output}")
     else:
         print(
-            f"{args.profiles}: gamma0={fit.gamma0:.4g}+-{fit.gamma0_err:.2g} lam={fit.lam:.4g}+-{fit.lam_err:.2g} "
-            f"R={fit.R:.4g}+-{fit.R_err:.2g} chi2_red={fit.chi2_red:.3g} converged={fit.converged} -> {args.output}"
+            f"{args.profiles}: gamma0={fit['gamma0']:.4g}+-{fit['gamma0_err']:.2g} lam={fit['lam']:.4g}+-{fit['lam_err']:.2g} "
+            f"R={fit['R']:.4g}+-{fit['R_err']:.2g} chi2_red={fit['chi2_red']:.3g} status={record['status']} -> {args.output}"
         )
     return 0
 

@@ -381,11 +381,24 @@ def creep_decay_length(lam, *, alpha=1.0, beta=1.0):
     return alpha * lam / (beta + 1.0)
 
 
-def _velocity_shape(z, lam, R, form):
-    """v / gamma0 without the drum term (Eq. 11 or its full form).
+def velocity_shape(z, lam, R, form):
+    r"""The velocity profile per unit shear rate, v / gamma0, without the drum term (Eq. 11 or its full form).
 
-    z, lam and R are checked by the caller and broadcast against each other,
-    so a grid of (lam, R) can be evaluated at once.
+    Unchecked, for the fits' inner loops: :func:`velocity_profile` is the
+    checked form.
+
+    Parameters
+    ----------
+    z, lam, R : array_like
+        Depth (d, z <= 0), screening length and layer thickness (d), already
+        checked and broadcast against each other, so that a grid of
+        (lam, R) is evaluated at once.
+    form : {"asymptotic", "full"}
+
+    Returns
+    -------
+    ndarray
+        v / gamma0, in grain diameters.
     """
     z, lam, R = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (z, lam, R)))
     flowing = z >= -R
@@ -410,8 +423,30 @@ def _velocity_shape(z, lam, R, form):
     return np.where(flowing, flow, static)
 
 
-def _drum_term(z, omega, H):
-    """The solid-rotation term of Eq. 16, -Omega (z^2 + H^2) / (2H)."""
+def drum_rotation_term(z, omega, H):
+    r"""The solid-rotation term of Eq. 16, -Omega (z^2 + H^2) / (2H).
+
+    What the lab-frame velocity of a drum adds to Eq. 11 (Eq. 16).
+
+    Parameters
+    ----------
+    z : array_like
+        Depth below the free surface, in grain diameters.
+    omega : float
+        Drum rotation rate, in sqrt(g/d).
+    H : float
+        Drum radius, in grain diameters.
+
+    Returns
+    -------
+    ndarray or float
+        The term, in sqrt(g d).
+
+    Examples
+    --------
+    >>> drum_rotation_term(0.0, 0.01, 20.0)
+    -0.1
+    """
     return -omega * (z * z + H * H) / (2.0 * H)
 
 
@@ -504,9 +539,9 @@ def velocity_profile(z, *, gamma0, lam, R, omega=0.0, H=None, form="asymptotic")
     lam, R = _check_layer(lam, R)
     omega, H = check_drum(omega, H, R)
     z = check_depth(z, H=H)
-    v = gamma0 * _velocity_shape(z, lam, R, form)
+    v = gamma0 * velocity_shape(z, lam, R, form)
     if omega > 0.0:
-        v = v + _drum_term(z, omega, H)
+        v = v + drum_rotation_term(z, omega, H)
     return _out(v)
 
 

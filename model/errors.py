@@ -24,9 +24,5 @@ class FitError(ModelError):
     """A fit that cannot be carried out (too few points, no usable start)."""
 
 
-class ProfileFormatError(ModelError):
-    """A profile CSV or its sidecar JSON that cannot be read as documented."""
-
-
 class UsageError(ModelError):
     """A command line that does not parse (unknown flag, missing argument)."""

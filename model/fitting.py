@@ -33,7 +33,7 @@ import numpy as np
 from scipy.optimize import least_squares, minimize
 
 from model._validate import check_array, check_depth, check_drum, check_form
-from model.equations import _drum_term, _velocity_shape, flowing_layer_thickness, velocity_profile
+from model.equations import drum_rotation_term, velocity_shape, flowing_layer_thickness, velocity_profile
 from model.errors import FitError, ParameterError
 from model.regimes import SIGNIFICANCE, Regimes, classify_regimes, noise_only_regimes
 
@@ -175,7 +175,7 @@ class _Solution:
 
 def _shape_grid(z, lams, Rs, form):
     """v/gamma0 on a (lam, R) grid: array of shape (len(lams), len(Rs), len(z))."""
-    return _velocity_shape(z[None, None, :], lams[:, None, None], Rs[None, :, None], form)
+    return velocity_shape(z[None, None, :], lams[:, None, None], Rs[None, :, None], form)
 
 
 def _grid_starts(z, y, sigma, form, R_max, count=3):
@@ -217,7 +217,7 @@ def _fit_shape(z, y, sigma, form, R_max, starts=None):
     """Weighted least squares of y = gamma0 f(z; lam, R); the best of several starts."""
 
     def residuals(x):
-        return (x[0] * _velocity_shape(z, x[1], x[2], form) - y) / sigma
+        return (x[0] * velocity_shape(z, x[1], x[2], form) - y) / sigma
 
     lower = np.array([0.0, _LAM_MIN, 0.0])
     upper = np.array([np.inf, np.inf, R_max])
@@ -353,7 +353,7 @@ def fit_profile(z, v, v_err=None, *, omega=0.0, H=None, form="asymptotic"):
     z, v, v_err = _check_profile(z, v, v_err, H)
     order = np.argsort(z, kind="stable")
     z, v = z[order], v[order]
-    y = v - _drum_term(z, omega, H) if omega > 0.0 else v.copy()
+    y = v - drum_rotation_term(z, omega, H) if omega > 0.0 else v.copy()
     R_max = H * (1.0 - 1e-9) if H is not None else np.inf
     n = z.size
     dof = n - 3
@@ -367,7 +367,7 @@ def fit_profile(z, v, v_err=None, *, omega=0.0, H=None, form="asymptotic"):
         floor = _noise_floor(y)
         solution = _fit_shape(z, y, np.sqrt(y * y + floor * floor), form, R_max)
         for _ in range(2):
-            model = solution.x[0] * _velocity_shape(z, solution.x[1], solution.x[2], form)
+            model = solution.x[0] * velocity_shape(z, solution.x[1], solution.x[2], form)
             sigma = _error_model(y - model, model, floor, dof)
             solution = _fit_shape(z, y, sigma, form, R_max, starts=[solution.x])
 
@@ -561,7 +561,7 @@ def _campaign_profile(item, index):
     except (ParameterError, FitError) as exc:
         raise type(exc)(f"profiles[{index}]: {exc}") from None
     label = fields["label"] if fields["label"] is not None else f"profile_{index}"
-    drum = _drum_term(z, omega, H) if (fields["frame"] == "lab" and omega > 0.0) else 0.0
+    drum = drum_rotation_term(z, omega, H) if (fields["frame"] == "lab" and omega > 0.0) else 0.0
     return {"z": z, "y": v - drum, "sigma": v_err, "omega": omega, "H": H, "label": str(label)}
 
 
@@ -630,7 +630,7 @@ def fit_campaign(profiles, *, thickness="free", form="asymptotic"):
 
     def residuals(x):
         Rs = thicknesses(x)
-        return np.concatenate([(x[0] * _velocity_shape(d["z"], x[1], r, form) - d["y"]) / d["sigma"] for d, r in zip(data, Rs, strict=True)])
+        return np.concatenate([(x[0] * velocity_shape(d["z"], x[1], r, form) - d["y"]) / d["sigma"] for d, r in zip(data, Rs, strict=True)])
 
     # start: single-profile fits where they are not degenerate
     singles = []
@@ -687,7 +687,7 @@ def fit_campaign(profiles, *, thickness="free", form="asymptotic"):
         grad = np.array(grads).T  # (k, 2)
         R_err = np.sqrt(np.einsum("ki,ij,kj->k", grad, cov, grad))
     chi2_each = np.array(
-        [float(np.sum(((sol.x[0] * _velocity_shape(d["z"], sol.x[1], r, form) - d["y"]) / d["sigma"]) ** 2)) for d, r in zip(data, Rs, strict=True)]
+        [float(np.sum(((sol.x[0] * velocity_shape(d["z"], sol.x[1], r, form) - d["y"]) / d["sigma"]) ** 2)) for d, r in zip(data, Rs, strict=True)]
     )
     return CampaignFit(
         gamma0=float(sol.x[0]),

@@ -208,8 +208,26 @@ class FrameRecord:
         return -self.surface.downhill_sign * self.omega_ccw
 
 
-def _measure_drum(plane: PlaneFrame, geometry: DrumGeometry, boundary: str):
-    """Drum radius and thickness (grain diameters), from the geometry or the grains."""
+def measure_drum(plane: PlaneFrame, geometry: DrumGeometry, boundary: str):
+    """Drum radius and thickness (grain diameters), from the geometry or, failing that, from the grains.
+
+    Parameters
+    ----------
+    plane : PlaneFrame
+        One frame's grains in the drum's plane.
+    geometry : DrumGeometry
+        The drum as known from its scene; its ``drum_radius`` and
+        ``thickness`` are used when given.
+    boundary : str
+        The dump's boundary flags (``"f f p"``): a periodic axis has no
+        thickness of its own (None; the caller takes the box length).
+
+    Returns
+    -------
+    tuple
+        ``(radius, radius_source, thickness, thickness_source)``, the sources
+        saying where each number came from.
+    """
     if geometry.drum_radius is not None:
         radius, radius_source = geometry.drum_radius, "given"
     else:
@@ -551,7 +569,7 @@ def coarse_grain(
     for frame in frames:
         if drum_radius is None:
             plane = geometry.to_plane(frame)
-            drum_radius, r_src, thickness, t_src = _measure_drum(plane, geometry, frame.header.boundary)
+            drum_radius, r_src, thickness, t_src = measure_drum(plane, geometry, frame.header.boundary)
             if thickness is None:
                 axis_index = "xyz".index(geometry.axis)
                 box = frame.header.box_hi_si[axis_index] - frame.header.box_lo_si[axis_index]

@@ -15,7 +15,7 @@ import numpy as np
 from postproc.dumps import DumpFrame
 from postproc.errors import SettingsError
 from postproc.geometry import DrumGeometry, find_free_surface
-from postproc.profiles import ProfileSettings, _measure_drum
+from postproc.profiles import ProfileSettings, measure_drum
 
 
 def plot_snapshot(
@@ -63,7 +63,7 @@ def plot_snapshot(
         msg = f"{path}: the snapshot must be a .png file"
         raise SettingsError(msg)
     plane = geometry.to_plane(frame)
-    radius, _, thickness, _ = _measure_drum(plane, geometry, frame.header.boundary)
+    radius, _, thickness, _ = measure_drum(plane, geometry, frame.header.boundary)
     if thickness is None:
         axis_index = "xyz".index(geometry.axis)
         thickness = (frame.header.box_hi_si[axis_index] - frame.header.box_lo_si[axis_index]) / geometry.grain_diameter_si

@@ -1,7 +1,8 @@
 r"""A campaign's fits: Eq. 11 to each case, and the fits that span its cases.
 
-- :func:`fit_case` fits the Bonamy-Mills velocity profile (Eq. 11) to one
-  coarse-grained profile, on the rows inside the bed;
+- :func:`load_case_fits` reads each case's fit record, the one that
+  :func:`model.fit_profile_file` writes for ``python -m model fit`` and the
+  workflow alike;
 - :func:`fit_campaign_cases` fits gamma0 and lambda shared by every case,
   theta against Omega (Eq. 14) in each series of cases that differ in Omega
   alone, and compares the fitted flowing-layer thickness R with Eq. 17,
@@ -14,159 +15,74 @@ in ``_deg`` and in radians otherwise.
 
 import json
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from drumflow.campaign.errors import CampaignError
-from model import ModelError, fit_campaign, fit_flow_angle, fit_profile, flowing_layer_thickness, resolved_depths
-from model.fitting import MIN_POINTS as MIN_FIT_ROWS
-from model.regimes import SIGNIFICANCE
+from drumflow_base.profile_table import read_profile_table
+from model import ModelError, fit_campaign, fit_flow_angle, flowing_layer_thickness, select_fit_rows
+from model.fitting import MIN_POINTS
 
-__all__ = ["fit_campaign_cases", "fit_case", "fit_rows", "load_case_fits"]
-
-
-def _read_profiles(csv_path: str | Path) -> tuple[pd.DataFrame, dict]:
-    csv_path = Path(csv_path)
-    try:
-        table = pd.read_csv(csv_path)
-        sidecar = json.loads(csv_path.with_suffix(".json").read_text())
-    except (OSError, ValueError) as exc:
-        raise CampaignError(f"{csv_path}: cannot read the profiles or their sidecar ({exc})") from None
-    return table, sidecar
+__all__ = ["fit_campaign_cases", "load_case_fits"]
 
 
-def fit_rows(table: pd.DataFrame, drum_radius: float, wall_margin: float,
-             noise_floor: float | None = None) -> np.ndarray:
-    """The rows of a profile table that the model describes: inside the bed, clear of the wall, above the floor.
-
-    A row is kept when it lies below the free surface (z <= 0), above
-    z = -H, more than `wall_margin` above the deepest row (the grains there
-    slip against the wall) and has a positive error bar; with a
-    `noise_floor`, the rows from the first depth where the creep falls to
-    it are left out too (:func:`model.resolved_depths`, as ``python -m model
-    fit`` does).
-
-    Returns
-    -------
-    ndarray of bool, shape (n_rows,)
-    """
-    z = table["z"].to_numpy(float)
-    err = table["velocity_rel_err"].to_numpy(float)
-    rows = (z <= 0.0) & (z > -drum_radius) & (z >= z.min() + wall_margin) & np.isfinite(err) & (err > 0.0)
-    if noise_floor and rows.any():
-        kept = np.flatnonzero(rows)
-        resolved = resolved_depths(z[kept], table["velocity_rel"].to_numpy(float)[kept], err[kept],
-                                   noise_floor=float(noise_floor))
-        rows[kept[~resolved]] = False
-    return rows
+# --- the campaign ---------------------------------------------------------------------------
 
 
-def fit_case(csv_path: str | Path, *, omega: float, wall_margin: float = 1.5, form: str = "asymptotic",
-             restitution: float | None = None, series: str | None = None) -> dict:
-    """Fit Eq. 11 to the bed-frame velocity of one case.
+def load_case_fits(fit_paths: Sequence[str | Path], cases: Sequence[Mapping]) -> list[dict]:
+    """The per-case fit records (:func:`model.fit_profile_file`), each with what the case table says of its case.
 
     Parameters
     ----------
-    csv_path : path-like
-        The case's ``profiles.csv`` (its sidecar ``profiles.json`` beside it).
-    omega : float
-        The drum's nominal rotation rate, in sqrt(g/d); recorded for the
-        campaign fits (Eqs. 14 and 17).
-    wall_margin : float
-        Depth (d) above the deepest row left out of the fit.
-    form : {"asymptotic", "full"}
-    restitution : float, optional
-        The case's coefficient of restitution, recorded for the campaign's
-        verdict on whether gamma0 depends on it.
-    series : str, optional
-        The case's rotation-rate series (:attr:`Case.series`), recorded for
-        the campaign's Eq. 14 fits; cases without one form a single series.
+    fit_paths : sequence of path-like
+        One fit record (JSON) per case.
+    cases : sequence of mapping
+        In the same order, each case's ``case`` (its name) and, optionally,
+        ``restitution`` and ``series`` (:attr:`drumflow.campaign.Case.series`),
+        which the campaign's verdicts use.
 
-    Returns
-    -------
-    dict
-        JSON-ready: ``status`` ("fitted", "degenerate", "not converged" or
-        "failed"), ``reason``, the fit of :meth:`model.ProfileFit.to_dict`
-        (when there is one), the case's ``omega``, ``H``, ``theta_deg`` and
-        ``theta_err_deg`` from the sidecar, the depth range fitted and
-        ``R_eq17`` from the fitted gamma0.
+    Raises
+    ------
+    CampaignError
+        If a record cannot be read.
     """
-    table, sidecar = _read_profiles(csv_path)
-    H = float(sidecar["drum_radius"])
-    rows = fit_rows(table, H, wall_margin, sidecar.get("noise_floor"))
-    below_floor = int(fit_rows(table, H, wall_margin).sum() - rows.sum())
-    z = table["z"].to_numpy(float)[rows]
-    out = {
-        "profiles": str(csv_path),
-        "omega": float(omega),
-        "restitution": restitution,
-        "series": series,
-        "H": H,
-        "theta_deg": sidecar.get("theta_deg"),
-        "theta_err_deg": sidecar.get("theta_err_deg"),
-        "bed_omega": sidecar.get("bed_omega"),
-        "noise_floor": sidecar.get("noise_floor"),
-        "frame": "bed",
-        "equation": "Eq. 11" + (" (full form)" if form == "full" else ""),
-        "velocity_column": "velocity_rel",
-        "wall_margin": wall_margin,
-        "z_range": [float(z.min()), float(z.max())] if z.size else None,
-        "n_rows": int(rows.sum()),
-        "rows_below_noise_floor": below_floor,
-    }
-    if z.size < MIN_FIT_ROWS and below_floor:
-        top = int(np.argmax(table["z"].to_numpy(float)))
-        reason = (f"{csv_path}: {z.size + below_floor} rows inside the bed, {below_floor} of them at or below"
-                  f" {SIGNIFICANCE:g} times the larger of their error and the noise floor, from the top row down"
-                  f" (top row: v = {table['velocity_rel'].iloc[top]:.3g} +- {table['velocity_rel_err'].iloc[top]:.2g});"
-                  " the profile does not resolve its velocity: average over a longer steady window")
-        return {**out, "status": "failed", "reason": reason, "fit": None, "R_eq17": None}
-    try:
-        fit = fit_profile(z, table["velocity_rel"].to_numpy(float)[rows],
-                          table["velocity_rel_err"].to_numpy(float)[rows], H=H, form=form)
-    except ModelError as exc:
-        return {**out, "status": "failed", "reason": str(exc), "fit": None, "R_eq17": None}
-    status = "degenerate" if fit.degenerate else ("fitted" if fit.converged else "not converged")
-    r17 = None
-    if fit.gamma0:
-        try:
-            r17 = flowing_layer_thickness(H=H, omega=omega, gamma0=fit.gamma0)
-        except ModelError:
-            r17 = None
-    return {**out, "status": status, "reason": fit.reason, "fit": fit.to_dict(), "R_eq17": r17}
-
-
-def load_case_fits(fit_paths: Sequence[str | Path], names: Sequence[str]) -> list[dict]:
-    """The per-case fit records written by :func:`fit_case`, each with its case's name."""
     records = []
-    for name, path in zip(names, fit_paths, strict=True):
-        record = json.loads(Path(path).read_text())
-        record["case"] = name
+    for case, path in zip(cases, fit_paths, strict=True):
+        try:
+            record = json.loads(Path(path).read_text())
+        except (OSError, ValueError) as exc:
+            raise CampaignError(f"{path}: cannot read the fit record of case {case['case']!r} ({exc})") from None
+        record.update({"case": case["case"], "restitution": case.get("restitution"), "series": case.get("series")})
         records.append(record)
     return records
 
 
-def _shared_fit(records: list[dict], wall_margin: float, form: str) -> dict:
+def _shared_fit(records: list[dict], form: str) -> dict:
+    """gamma0 and lambda shared by every case, one R each (the paper's Fig. 2b procedure).
+
+    Each profile enters on the rows its own fit used (:func:`model.select_fit_rows`
+    with the record's wall margin and noise floor).
+    """
     profiles = []
     for record in records:
-        table, sidecar = _read_profiles(record["profiles"])
-        rows = fit_rows(table, record["H"], wall_margin, sidecar.get("noise_floor"))
-        if rows.sum() < MIN_FIT_ROWS:
+        table = read_profile_table(record["profiles"], ("z", "velocity_rel", "velocity_rel_err"))
+        z, v, err = table["z"], table["velocity_rel"], table["velocity_rel_err"]
+        rows = select_fit_rows(z, v, err, wall_margin=record["wall_margin"], noise_floor=record["noise_floor"]).mask
+        if rows.sum() < MIN_POINTS:
             continue
         profiles.append({
-            "z": table["z"].to_numpy(float)[rows],
-            "v": table["velocity_rel"].to_numpy(float)[rows],
-            "v_err": table["velocity_rel_err"].to_numpy(float)[rows],
+            "z": z[rows],
+            "v": v[rows],
+            "v_err": err[rows],
             "omega": record["omega"],
             "H": record["H"],
             "frame": "bed",
             "label": record["case"],
         })
     if not profiles:
-        return {"status": "failed", "reason": f"no case has a profile with {MIN_FIT_ROWS} rows or more inside the bed"}
+        return {"status": "failed", "reason": f"no case has a profile with {MIN_POINTS} rows or more inside the bed"}
     try:
         fit = fit_campaign(profiles, thickness="free", form=form)
     except ModelError as exc:
@@ -237,16 +153,16 @@ def _thickness_scaling(records: list[dict], shared: dict) -> dict:
     return out
 
 
-def fit_campaign_cases(records: list[dict], *, wall_margin: float = 1.5, form: str = "asymptotic") -> dict:
+def fit_campaign_cases(records: list[dict], *, form: str = "asymptotic") -> dict:
     """The campaign fits: gamma0 and lambda shared by all cases, Eq. 14, and R against Eq. 17.
 
     Parameters
     ----------
     records : list of dict
-        Per-case fits from :func:`fit_case`, each with a ``case`` name
-        (see :func:`load_case_fits`).
-    wall_margin, form
-        As for :func:`fit_case`.
+        Per-case fit records with their case's name, restitution and series
+        (:func:`load_case_fits`).
+    form : {"asymptotic", "full"}
+        The profile form of the shared fit.
 
     Returns
     -------
@@ -260,7 +176,7 @@ def fit_campaign_cases(records: list[dict], *, wall_margin: float = 1.5, form: s
     """
     if not records:
         raise CampaignError("the campaign has no cases")
-    shared = _shared_fit(records, wall_margin, form)
+    shared = _shared_fit(records, form)
     rows = []
     R_shared = {p["label"]: p for p in shared.get("profiles", [])}
     for r in records:
@@ -298,7 +214,6 @@ def fit_campaign_cases(records: list[dict], *, wall_margin: float = 1.5, form: s
         "flow_angle": _flow_angle_fit(records),
         "thickness_scaling": _thickness_scaling(records, shared),
         "form": form,
-        "wall_margin": wall_margin,
     }
     return result
 

@@ -1,4 +1,4 @@
-"""Atomic output and the shared command-line contract."""
+"""drumflow_base.io: atomic output, a file appears whole or not at all."""
 
 import math
 import os
@@ -6,8 +6,6 @@ import stat
 
 import pytest
 
-from drumflow_base.cli import ArgumentParser, run_cli
-from drumflow_base.errors import DrumflowError
 from drumflow_base.io import atomic_open, write_json
 
 
@@ -35,21 +33,3 @@ def test_files_get_the_mode_open_would_give(tmp_path):
     finally:
         os.umask(umask)
     assert stat.S_IMODE((tmp_path / "r.json").stat().st_mode) == 0o644
-
-
-def test_project_errors_become_one_line_and_exit_2(capsys):
-    def main(argv):
-        raise DrumflowError("scene.yaml: drum.radius=-1: must be > 0")
-
-    assert run_cli(main, []) == 2
-    assert capsys.readouterr().err == "error: scene.yaml: drum.radius=-1: must be > 0\n"
-
-
-def test_usage_errors_are_one_line(capsys):
-    parser = ArgumentParser(prog="tool")
-    parser.add_argument("--n", type=int)
-    with pytest.raises(SystemExit) as info:
-        parser.parse_args(["--n", "x"])
-    assert info.value.code == 2
-    err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "invalid int value: 'x'" in err and "see --help" in err

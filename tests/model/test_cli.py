@@ -12,7 +12,9 @@ from numpy.testing import assert_allclose
 
 from drumflow_base.cli import run_cli
 from model import velocity_profile
-from model.cli import PROFILE_COLUMNS, main
+from drumflow_base.profile_table import PROFILE_COLUMNS
+from model.cli import main
+from model.profile_fit import RECORD_KEYS
 from model.synthetic import depth_grid, synthetic_profile
 
 GAMMA0, LAM, R, OMEGA, H = 0.55, 2.2, 4.0, 0.002, 30.0
@@ -61,23 +63,25 @@ def test_fit_writes_the_documented_layout(tmp_path, capsys):
     status, stdout, stderr = _run(["fit", str(csv), "-o", str(out)], capsys)
     assert status == 0, stderr
     assert stderr == "" and "gamma0=" in stdout
-    fit = json.loads(out.read_text())
-    for key in ("gamma0", "gamma0_err", "lam", "lam_err", "R", "R_err", "chi2_red", "converged", "form", "frame", "regimes", "summary"):
+    record = json.loads(out.read_text())
+    assert tuple(record) == RECORD_KEYS
+    fit = record["fit"]
+    for key in ("gamma0", "gamma0_err", "lam", "lam_err", "R", "R_err", "chi2_red", "converged", "form", "regimes"):
         assert key in fit
-    assert fit["frame"] == "bed" and fit["form"] == "asymptotic" and fit["equation"] == "Eq. 11"
-    assert fit["omega"] == OMEGA and fit["omega_source"] == "sidecar" and fit["H"] == H
-    assert fit["converged"] is True
+    assert record["frame"] == "bed" and record["form"] == "asymptotic" and record["equation"] == "Eq. 11"
+    assert record["omega"] == OMEGA and record["omega_source"] == "sidecar" and record["H"] == H
+    assert record["status"] == "fitted" and fit["converged"] is True
+    assert record["wall_margin"] == 1.5 and record["rows"]["in_wall_margin"] == 3
     for name, truth in (("gamma0", GAMMA0), ("lam", LAM), ("R", R)):
         assert abs(fit[name] - truth) <= 4 * fit[f"{name}_err"]
     exp, lin = fit["regimes"]["exponential"], fit["regimes"]["linear"]
     assert set(exp) >= {"decay_length", "decay_length_err", "r2", "z_min", "z_max", "decades"}
     assert set(lin) >= {"slope", "slope_err", "r2", "z_min", "z_max"}
     assert fit["regimes"]["exponential_reason"] is None and fit["regimes"]["linear_reason"] is None
-    summary = fit["summary"]
-    assert summary["verdict"] == "fitted"
-    assert_allclose(summary["decay_length_model"], fit["lam"] / 2, rtol=1e-12)
-    assert_allclose(summary["R_eq17"], H * math.sqrt(4 * OMEGA / (3 * fit["gamma0"])), rtol=1e-12)
-    assert summary["theta_deg"] == 28.1
+    comparison = record["comparison"]
+    assert_allclose(comparison["decay_length_model"], fit["lam"] / 2, rtol=1e-12)
+    assert_allclose(comparison["R_eq17"], H * math.sqrt(4 * OMEGA / (3 * fit["gamma0"])), rtol=1e-12)
+    assert record["theta_deg"] == 28.1
 
 
 def test_flags_override_the_sidecar_and_lab_frame_fits_eq16(tmp_path, capsys):
@@ -97,9 +101,9 @@ def test_flags_override_the_sidecar_and_lab_frame_fits_eq16(tmp_path, capsys):
     out = tmp_path / "fit.json"
     status, _, stderr = _run(["fit", str(csv), "--frame", "lab", "--omega", "0.004", "--H", "40", "-o", str(out)], capsys)
     assert status == 0, stderr
-    fit = json.loads(out.read_text())
-    assert fit["equation"] == "Eq. 16" and fit["omega_source"] == "flag" and fit["H"] == 40.0
-    assert abs(fit["gamma0"] - GAMMA0) <= 4 * fit["gamma0_err"]
+    record = json.loads(out.read_text())
+    assert record["equation"] == "Eq. 16" and record["omega_source"] == "given" and record["H"] == 40.0
+    assert abs(record["fit"]["gamma0"] - GAMMA0) <= 4 * record["fit"]["gamma0_err"]
 
 
 def test_full_form_flag(tmp_path, capsys):
@@ -107,9 +111,9 @@ def test_full_form_flag(tmp_path, capsys):
     out = tmp_path / "fit.json"
     status, _, stderr = _run(["fit", str(csv), "--form", "full", "-o", str(out)], capsys)
     assert status == 0, stderr
-    fit = json.loads(out.read_text())
-    assert fit["form"] == "full" and fit["equation"] == "Eq. 11 (full form)"
-    assert fit["omega"] is None and fit["summary"]["R_eq17"] is None
+    record = json.loads(out.read_text())
+    assert record["form"] == "full" and record["equation"] == "Eq. 11 (full form)"
+    assert record["omega"] is None and record["comparison"]["R_eq17"] is None
 
 
 def test_degenerate_profile_is_written_with_reasons(tmp_path, capsys):
@@ -123,11 +127,12 @@ def test_degenerate_profile_is_written_with_reasons(tmp_path, capsys):
     out = tmp_path / "fit.json"
     status, stdout, _ = _run(["fit", str(csv), "-o", str(out)], capsys)
     assert status == 0
-    fit = json.loads(out.read_text())
+    record = json.loads(out.read_text())
+    fit = record["fit"]
     assert fit["gamma0"] is None and fit["converged"] is False and fit["degenerate"] is True
     assert fit["regimes"]["exponential"] is None and fit["regimes"]["exponential_reason"].startswith("no exponential regime")
     assert fit["regimes"]["linear"] is None and fit["regimes"]["linear_reason"].startswith("no flowing layer")
-    assert fit["summary"]["verdict"] == "degenerate"
+    assert record["status"] == "degenerate"
     assert "degenerate" in stdout
 
 
@@ -166,8 +171,8 @@ def test_rows_above_the_surface_are_left_out(tmp_path, capsys):
     lifted = tmp_path / "lifted.json"
     assert _run(["fit", str(csv), "-o", str(lifted)], capsys)[0] == 0
     a, b = json.loads(full.read_text()), json.loads(lifted.read_text())
-    assert b["rows_above_surface"] == 3 and a["rows_above_surface"] == 0
-    assert b["gamma0"] == a["gamma0"] and b["R"] == a["R"]
+    assert b["rows"]["above_surface"] == 3 and a["rows"]["above_surface"] == 0
+    assert b["fit"]["gamma0"] == a["fit"]["gamma0"] and b["fit"]["R"] == a["fit"]["R"]
 
 
 @pytest.mark.parametrize(
@@ -178,8 +183,7 @@ def test_rows_above_the_surface_are_left_out(tmp_path, capsys):
         (lambda p: _break(p, "velocity_rel", 7, "nan"), r"column 'velocity_rel' has 'nan' on line 7"),
         (lambda p: _break(p, "z", 3, ""), r"column 'z' has a non-numeric value '\(empty\)' on line 3"),
         (lambda p: _break(p, "velocity_rel_err", 4, "0"), r"column 'velocity_rel_err' has 0\.0 on line 4"),
-        (lambda p: _lift_above_surface(p, keep=3), r"3 row\(s\) with z <= 0 below the free surface"),
-        (lambda p: _write_profiles(p, rows=4), r"4 data row\(s\), a fit needs at least 6"),
+        (lambda p: _write_profiles(p, rows=0), r"a header and no data rows"),
         (lambda p: p.write_text(""), r"empty file"),
         (lambda p: p.with_suffix(".json").write_text("{not json"), r"p\.json: not readable as JSON"),
         (lambda p: p.with_suffix(".json").write_text('{"omega": "fast"}'), r"key 'omega' must be a finite number"),
@@ -205,9 +209,13 @@ def test_malformed_input_is_one_line_and_writes_nothing(tmp_path, capsys, damage
     [
         (["fit", "{csv}", "-o", "{out}", "--bogus"], r"unrecognized arguments: --bogus"),
         (["fit", "{csv}"], r"the following arguments are required: -o"),
-        (["fit", "{csv}", "--omega", "fast", "-o", "{out}"], r"argument --omega: invalid float value: 'fast'"),
+        (["fit", "{csv}", "--omega", "fast", "-o", "{out}"], r"argument --omega: 'fast': allowed: a finite number > 0"),
         (["fit", "{csv}", "--frame", "drum", "-o", "{out}"], r"argument --frame: invalid choice: 'drum'"),
-        (["fit", "{csv}", "--omega", "-0.1", "--frame", "lab", "-o", "{out}"], r"omega=-0\.1 must be >= 0"),
+        (["fit", "{csv}", "--omega", "-0.1", "--frame", "lab", "-o", "{out}"], r"argument --omega: '-0.1': allowed"),
+        (["fit", "{csv}", "--noise-floor", "nan", "-o", "{out}"], r"argument --noise-floor: 'nan': allowed: a finite velocity >= 0"),
+        (["fit", "{csv}", "--noise-floor", "inf", "-o", "{out}"], r"argument --noise-floor: 'inf': allowed"),
+        (["fit", "{csv}", "--noise-floor=-1e-4", "-o", "{out}"], r"argument --noise-floor: '-1e-4': allowed"),
+        (["fit", "{csv}", "--wall-margin", "-1", "-o", "{out}"], r"argument --wall-margin: '-1': allowed: a finite depth >= 0"),
         (["fit", "{missing}", "-o", "{out}"], r"missing\.csv: no such file"),
         (["paper-figure", "-o", "{out}", "--omega", "0.9"], r"omega=0\.9 is too large"),
         (["frobnicate"], r"invalid choice: 'frobnicate'"),
@@ -228,7 +236,7 @@ def test_bad_command_lines(tmp_path, capsys, argv, pattern):
 def test_lab_frame_without_drum_parameters(tmp_path, capsys):
     csv = _write_profiles(tmp_path / "p.csv", sidecar=False)
     status, _, stderr = _run(["fit", str(csv), "--frame", "lab", "-o", str(tmp_path / "f.json")], capsys)
-    assert status == 2 and "--frame lab needs --omega and --H" in stderr
+    assert status == 2 and "the lab frame (Eq. 16) needs omega and H" in stderr
 
 
 def test_paper_figure(tmp_path, capsys):
@@ -252,7 +260,7 @@ def test_python_dash_m_model(tmp_path):
     assert ok.returncode == 0, ok.stderr
     bad = subprocess.run([sys.executable, "-m", "model", "fit", str(csv), "--nope"], capture_output=True, text=True, check=False)
     assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
-    assert json.loads(out.read_text())["converged"] is True
+    assert json.loads(out.read_text())["fit"]["converged"] is True
     assert velocity_profile(0.0, gamma0=1.0, lam=1.0, R=1.0) == 1.5  # the package imports without side effects
 
 
@@ -269,11 +277,24 @@ def test_noise_floor_stops_the_fit_where_the_creep_reaches_it(tmp_path, capsys):
     sidecar = csv.with_suffix(".json")
     sidecar.write_text(json.dumps({"noise_floor": 1e-5}))
     out = tmp_path / "fit.json"
-    assert _run(["fit", str(csv), "-o", str(out)], capsys)[0] == 0
-    fit = json.loads(out.read_text())
-    assert fit["noise_floor"] == 1e-5 and fit["noise_floor_source"] == "sidecar"
-    assert fit["z_fit_min"] > min(zs) - 0.5
-    assert fit["rows_below_noise_floor"] >= 4
+    assert _run(["fit", str(csv), "--wall-margin", "0", "-o", str(out)], capsys)[0] == 0
+    record = json.loads(out.read_text())
+    assert record["noise_floor"] == 1e-5 and record["noise_floor_source"] == "sidecar"
+    assert record["z_range"][0] > min(zs) - 0.5
+    assert record["rows"]["below_noise_floor"] >= 4
     off = tmp_path / "off.json"
-    assert _run(["fit", str(csv), "--noise-floor", "0", "-o", str(off)], capsys)[0] == 0
-    assert json.loads(off.read_text())["rows_below_noise_floor"] == 0
+    assert _run(["fit", str(csv), "--wall-margin", "0", "--noise-floor", "0", "-o", str(off)], capsys)[0] == 0
+    assert json.loads(off.read_text())["rows"]["below_noise_floor"] == 0
+
+
+@pytest.mark.parametrize("damage", [lambda p: _lift_above_surface(p, keep=3), lambda p: _write_profiles(p, rows=4)])
+def test_a_profile_too_short_to_fit_writes_a_failed_record_and_exits_1(tmp_path, capsys, damage):
+    """It reads, so it is not malformed: the record says why it failed, as the workflow's would."""
+    csv = _write_profiles(tmp_path / "p.csv")
+    damage(csv)
+    out = tmp_path / "fit.json"
+    status, stdout, _ = _run(["fit", str(csv), "-o", str(out)], capsys)
+    record = json.loads(out.read_text())
+    assert status == 1 and "failed" in stdout
+    assert record["status"] == "failed" and record["fit"] is None
+    assert re.search(r"\d row\(s\) to fit, a fit needs 6", record["reason"]), record["reason"]

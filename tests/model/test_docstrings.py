@@ -5,7 +5,7 @@ import importlib
 
 import pytest
 
-MODULES = ["model.equations", "model.fitting", "model.regimes", "model.synthetic", "model.cli"]
+MODULES = ["model.equations", "model.fitting", "model.profile_fit", "model.regimes", "model.synthetic", "model.cli"]
 
 
 @pytest.mark.parametrize("name", MODULES)

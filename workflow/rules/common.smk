@@ -41,14 +41,16 @@ def case_omega(wildcards):
     return CASES[wildcards.case].omega
 
 
-def case_restitution(wildcards):
-    """The case's coefficient of restitution (for the verdict on gamma0's independence of it)."""
-    return CASES[wildcards.case].scene.grains.restitution
-
-
-def case_series(wildcards):
-    """The case's rotation-rate series: Eq. 14 is fitted to each series apart."""
-    return CASES[wildcards.case].series
+def case_table():
+    """Per case, in name order: its name, restitution and rotation-rate series (Eq. 14 is fitted per series)."""
+    return [
+        {
+            "case": name,
+            "restitution": CASES[name].scene.grains.restitution,
+            "series": CASES[name].series,
+        }
+        for name in sorted(CASES)
+    ]
 
 
 def liggghts_ranks(wildcards):

@@ -18,8 +18,6 @@ rule fit_profile:
         runtime=10,
     params:
         omega=case_omega,
-        restitution=case_restitution,
-        series=case_series,
         form=lookup(dpath="fit/form", within=config),
         wall_margin=lookup(dpath="fit/wall_margin", within=config),
     script:
@@ -41,8 +39,7 @@ rule fit_campaign:
         mem_mb=2000,
         runtime=20,
     params:
-        cases=sorted(CASES),
+        cases=case_table(),
         form=lookup(dpath="fit/form", within=config),
-        wall_margin=lookup(dpath="fit/wall_margin", within=config),
     script:
         "../scripts/fit_campaign.py"

@@ -7,10 +7,9 @@ import numpy as np
 import pandas as pd
 from numpy.testing import assert_allclose
 
-from drumflow.campaign.fits import fit_campaign_cases, fit_case, load_case_fits
+from drumflow.campaign.fits import fit_campaign_cases, load_case_fits
 from drumflow.campaign.verdicts import judge_claims
-from model import flowing_layer_thickness, velocity_profile
-
+from model import fit_profile_file, flowing_layer_thickness, velocity_profile
 
 GAMMA0, LAM, H = 0.5, 2.0, 20.0
 PHI_M, P = math.radians(30.0), 5.0
@@ -33,26 +32,16 @@ def _write_case(folder, omega, phi_M=PHI_M, p=P):
     return folder / "profiles.csv", R
 
 
-def test_fit_case_recovers_the_profile_parameters(tmp_path):
-    csv, R = _write_case(tmp_path / "a", 0.02)
-    record = fit_case(csv, omega=0.02, wall_margin=1.0)
-    assert record["status"] == "fitted", record["reason"]
-    fit = record["fit"]
-    assert_allclose([fit["gamma0"], fit["lam"], fit["R"]], [GAMMA0, LAM, R], rtol=1e-3)
-    assert_allclose(record["R_eq17"], R, rtol=1e-3)
-    assert record["z_range"][0] >= -H + 1.0
-
-
 def test_the_campaign_fit_recovers_gamma0_lambda_eq14_and_eq17(tmp_path):
-    paths, names = [], []
+    paths, cases = [], []
     for omega in OMEGAS:
         name = f"c_omega{omega:g}"
         csv, _ = _write_case(tmp_path / name, omega)
         path = tmp_path / f"{name}.json"
-        path.write_text(json.dumps(fit_case(csv, omega=omega, wall_margin=1.0)))
+        path.write_text(json.dumps(fit_profile_file(csv, omega=omega, wall_margin=1.0)))
         paths.append(path)
-        names.append(name)
-    result = fit_campaign_cases(load_case_fits(paths, names), wall_margin=1.0)
+        cases.append({"case": name})
+    result = fit_campaign_cases(load_case_fits(paths, cases))
     shared = result["shared"]
     assert shared["status"] == "fitted", shared["reason"]
     assert_allclose([shared["gamma0"], shared["lam"]], [GAMMA0, LAM], rtol=1e-3)
@@ -68,16 +57,16 @@ def test_the_campaign_fit_recovers_gamma0_lambda_eq14_and_eq17(tmp_path):
 def test_eq14_is_fitted_to_each_series_apart(tmp_path):
     """Four rates of one material and three of another: each series gets its own line."""
     phi_other, p_other = math.radians(25.0), 9.0
-    paths, names = [], []
+    paths, cases = [], []
     for series, omegas, phi_M, p in (("soft", OMEGAS, phi_other, p_other), ("main", (*OMEGAS, 0.04), PHI_M, P)):
         for omega in omegas:
             name = f"{series}_omega{omega:g}"
             csv, _ = _write_case(tmp_path / name, omega, phi_M, p)
             path = tmp_path / f"{name}.json"
-            path.write_text(json.dumps(fit_case(csv, omega=omega, wall_margin=1.0, series=series)))
+            path.write_text(json.dumps(fit_profile_file(csv, omega=omega, wall_margin=1.0)))
             paths.append(path)
-            names.append(name)
-    result = fit_campaign_cases(load_case_fits(paths, names), wall_margin=1.0)
+            cases.append({"case": name, "series": series})
+    result = fit_campaign_cases(load_case_fits(paths, cases))
     angle = result["flow_angle"]
     assert angle["series"] == "main"
     assert_allclose([angle["phi_M"], angle["p"]], [PHI_M, P], rtol=1e-6)
@@ -92,20 +81,8 @@ def test_eq14_is_fitted_to_each_series_apart(tmp_path):
 def test_a_campaign_too_small_for_eq14_says_why_instead_of_failing(tmp_path):
     csv, _ = _write_case(tmp_path / "one", 0.02)
     path = tmp_path / "one.json"
-    path.write_text(json.dumps(fit_case(csv, omega=0.02)))
-    result = fit_campaign_cases(load_case_fits([path], ["one"]))
+    path.write_text(json.dumps(fit_profile_file(csv, omega=0.02)))
+    result = fit_campaign_cases(load_case_fits([path], [{"case": "one"}]))
     assert result["flow_angle"]["status"] == "failed"
     assert "at least 3 points" in result["flow_angle"]["reason"]
     assert result["thickness_scaling"]["status"] == "failed"
-
-
-def test_a_profile_lost_in_its_noise_says_so_and_what_to_do(tmp_path):
-    """Errors as large as the velocity at every depth: no row resolves it, and the reason says why."""
-    csv, _ = _write_case(tmp_path / "noisy", 0.02)
-    table = pd.read_csv(csv)
-    table["velocity_rel_err"] = table["velocity_rel"].abs() + 1e-3
-    table.to_csv(csv, index=False)
-    record = fit_case(csv, omega=0.02, wall_margin=1.0)
-    assert record["status"] == "failed" and record["fit"] is None
-    assert "does not resolve its velocity" in record["reason"] and "longer" in record["reason"]
-    assert str(csv) in record["reason"]
