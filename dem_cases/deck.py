@@ -143,7 +143,7 @@ def _contact_model(scene: Scene) -> str:
 
 
 def _physics(scene: Scene, schedule: Schedule, geometry: _Geometry) -> str:
-    times = physics.contact_times(scene)
+    times = scene.contact_times
     shell = geometry.radius - geometry.d
     wall_speed = geometry.omega * geometry.radius
     lines = [
@@ -332,7 +332,7 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         Written as ``scene.json["derived"]``; its keys are documented in ``docs/dem.md``.
     """
     d = scene.grains.diameter_m
-    times = physics.contact_times(scene)
+    times = scene.contact_times
     geometry = _Geometry(scene)
     return {
         "gravity_si": physics.GRAVITY_SI,
@@ -356,7 +356,7 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         "hertz_time_si": times.hertz_time_si,
         "impact_speed_si": times.impact_speed_si,
         "particle_count": schedule.insertion.particle_count,
-        "packing_fraction": physics.packing_fraction(scene),
+        "packing_fraction": scene.packing_fraction,
         "particle_density_si": scene.grains.density_kg_m3,
         "particle_mass_si": scene.grains.density_kg_m3 * math.pi / 6.0 * d**3,
         "steps": {

@@ -1,20 +1,18 @@
-r"""Contact time scales, unit conversion and drum geometry for a scene.
+r"""Contact time scales, unit conversion and drum geometry, as functions of numbers.
 
 This module owns the numbers that decide whether a LIGGGHTS run is stable and
 how big it is: the Rayleigh and Hertz times, the particle count and the
 circular-segment geometry of a partly filled drum. It is the only place
 where the dimensionless units of drumflow (lengths in d, times in
-sqrt(d/g)) are turned into SI and back.
+sqrt(d/g)) are turned into SI and back. It knows nothing of scenes: the
+quantities a scene derives from these (its contact times, its grain count)
+are properties of :class:`dem_cases.spec.Scene`.
 """
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 from scipy.optimize import brentq
-
-if TYPE_CHECKING:  # pragma: no cover
-    from dem_cases.spec import Scene
 
 GRAVITY_SI = 9.81
 """Standard gravity used in every deck (m/s^2)."""
@@ -98,15 +96,29 @@ def hertz_time_si(*, radius_m: float, density_kg_m3: float, youngs_modulus_pa: f
     return 2.87 * (m_eff**2 / (r_eff * e_eff**2 * impact_speed_m_s)) ** 0.2
 
 
-def impact_speed_si(scene: "Scene") -> float:
-    """The fastest collision speed expected in the drum (m/s).
+def impact_speed_si(*, diameter_m: float, drum_radius: float, omega: float) -> float:
+    """The fastest collision speed expected in a drum (m/s).
 
     A grain released at rest at the top of the drum and falling across its
     diameter during filling, or the drum wall itself, whichever is faster.
+
+    Parameters
+    ----------
+    diameter_m : float
+        Grain diameter d (m).
+    drum_radius : float
+        Drum radius H (d).
+    omega : float
+        Rotation rate (sqrt(g/d)).
+
+    Examples
+    --------
+    >>> round(impact_speed_si(diameter_m=0.003, drum_radius=20.0, omega=0.02), 4)
+    1.5344
     """
-    d = scene.grains.diameter_m
-    fall = math.sqrt(2.0 * GRAVITY_SI * 2.0 * scene.drum.radius * d)
-    wall = scene.drum.omega * math.sqrt(GRAVITY_SI / d) * scene.drum.radius * d
+    d = diameter_m
+    fall = math.sqrt(2.0 * GRAVITY_SI * 2.0 * drum_radius * d)
+    wall = omega * math.sqrt(GRAVITY_SI / d) * drum_radius * d
     return max(fall, wall)
 
 
@@ -120,19 +132,29 @@ class ContactTimes:
     impact_speed_si: float
 
 
-def contact_times(scene: "Scene") -> ContactTimes:
-    """Time step, Rayleigh time and Hertz time (at the impact speed) of `scene`."""
-    grains = scene.grains
+def contact_times(*, diameter_m: float, density_kg_m3: float, youngs_modulus_pa: float, poisson_ratio: float,
+                  timestep_fraction: float, impact_speed_m_s: float) -> ContactTimes:
+    """Time step, Rayleigh time and Hertz time at the impact speed, for grains of one material.
+
+    Parameters
+    ----------
+    diameter_m, density_kg_m3, youngs_modulus_pa, poisson_ratio : float
+        The grains (SI).
+    timestep_fraction : float
+        Time step as a fraction of the Rayleigh time.
+    impact_speed_m_s : float
+        Collision speed at which the Hertz time is taken (:func:`impact_speed_si`).
+    """
     material = dict(
-        radius_m=grains.diameter_m / 2.0,
-        density_kg_m3=grains.density_kg_m3,
-        youngs_modulus_pa=grains.youngs_modulus_pa,
-        poisson_ratio=grains.poisson_ratio,
+        radius_m=diameter_m / 2.0,
+        density_kg_m3=density_kg_m3,
+        youngs_modulus_pa=youngs_modulus_pa,
+        poisson_ratio=poisson_ratio,
     )
     t_rayleigh = rayleigh_time_si(**material)
-    speed = impact_speed_si(scene)
+    speed = impact_speed_m_s
     return ContactTimes(
-        timestep_si=scene.numerics.timestep_fraction * t_rayleigh,
+        timestep_si=timestep_fraction * t_rayleigh,
         rayleigh_time_si=t_rayleigh,
         hertz_time_si=hertz_time_si(**material, impact_speed_m_s=speed),
         impact_speed_si=speed,
@@ -149,11 +171,9 @@ def velocity_unit_si(diameter_m: float) -> float:
     return math.sqrt(GRAVITY_SI * diameter_m)
 
 
-def packing_fraction(scene: "Scene") -> float:
-    """The bed's volume fraction used to size the fill: the scene's, or the calibrated default."""
-    if scene.numerics.packing_fraction is not None:
-        return scene.numerics.packing_fraction
-    return PACKING_PERIODIC if scene.drum.end_walls == "periodic" else PACKING_BETWEEN_WALLS
+def default_packing_fraction(end_walls: str) -> float:
+    """The calibrated volume fraction of a settled bed that sizes the fill, by end-wall kind."""
+    return PACKING_PERIODIC if end_walls == "periodic" else PACKING_BETWEEN_WALLS
 
 
 FILL_TOLERANCE = 0.05
@@ -188,8 +208,8 @@ def packing_for_fill(packing: float, *, radius: float, requested: float, settled
     return packing * packed_area(requested, radius) / packed_area(settled, radius)
 
 
-def particle_count(scene: "Scene") -> int:
-    r"""Number of grains that fill the drum to `drum.fill_fraction`.
+def particle_count(*, packing: float, thickness: float, fill_fraction: float, radius: float) -> int:
+    r"""Number of grains that fill a drum of radius `radius` and gap `thickness` (d) to `fill_fraction`.
 
     Notes
     -----
@@ -198,16 +218,18 @@ def particle_count(scene: "Scene") -> int:
     :math:`L = 2 \alpha H`, with :math:`\alpha` from :func:`segment_half_angle`.
     Against the wall a layer of thickness :math:`\delta` (:data:`WALL_DEPLETION`)
     holds no grain volume, in effect; the rest packs at :math:`\nu`
-    (:func:`packing_fraction`) over the thickness W:
+    (`packing`) over the thickness W:
 
     .. math:: N = \frac{\nu W (A - \delta L)}{\pi / 6}
 
     Examples
     --------
-    A half-filled drum of H = 20 d, W = 2.33 d holds about 1410 grains.
+    A half-filled drum of H = 20 d, W = 2.33 d holds about 1410 grains:
+
+    >>> particle_count(packing=0.517, thickness=2.33, fill_fraction=0.5, radius=20.0)
+    1414
     """
-    drum = scene.drum
-    return round(packing_fraction(scene) * drum.thickness * packed_area(drum.fill_fraction, drum.radius) * 6.0 / math.pi)
+    return round(packing * thickness * packed_area(fill_fraction, radius) * 6.0 / math.pi)
 
 
 def segment_fill(half_angle: float) -> float:

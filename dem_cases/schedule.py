@@ -80,7 +80,7 @@ def _round_up(steps: int, multiple: int) -> int:
 def plan_fill(scene: Scene, timestep_si: float) -> Fill:
     """Size the batches that fill the drum (see the module docstring)."""
     drum = scene.drum
-    count = physics.particle_count(scene)
+    count = scene.particle_count
     # Region: inside a cylinder one diameter in from the drum wall, above the
     # final level surface by one diameter, and clear of the end walls.
     radius = drum.radius - 1.0
@@ -115,7 +115,7 @@ def plan_schedule(scene: Scene) -> Schedule:
         If ``phases.fill`` is too short to insert every batch and let the bed
         settle, or ``numerics.dump_interval`` is longer than the averaging.
     """
-    times = physics.contact_times(scene)
+    times = scene.contact_times
     dt = times.timestep_si
     omega_si = scene.drum.omega / physics.time_unit_si(scene.grains.diameter_m)
     unit = physics.time_unit_si(scene.grains.diameter_m)

@@ -155,9 +155,38 @@ class Scene(_Strict):
             raise ValueError(msg)
         return self
 
+    @property
+    def impact_speed_si(self) -> float:
+        """The fastest collision speed expected in the drum (m/s): :func:`dem_cases.physics.impact_speed_si`."""
+        return physics.impact_speed_si(diameter_m=self.grains.diameter_m, drum_radius=self.drum.radius,
+                                       omega=self.drum.omega)
+
+    @property
+    def contact_times(self) -> physics.ContactTimes:
+        """The time step, Rayleigh time and Hertz time at the impact speed (all SI)."""
+        g = self.grains
+        return physics.contact_times(diameter_m=g.diameter_m, density_kg_m3=g.density_kg_m3,
+                                     youngs_modulus_pa=g.youngs_modulus_pa, poisson_ratio=g.poisson_ratio,
+                                     timestep_fraction=self.numerics.timestep_fraction,
+                                     impact_speed_m_s=self.impact_speed_si)
+
+    @property
+    def packing_fraction(self) -> float:
+        """The bed's volume fraction that sizes the fill: ``numerics.packing_fraction``, or the calibrated default."""
+        if self.numerics.packing_fraction is not None:
+            return self.numerics.packing_fraction
+        return physics.default_packing_fraction(self.drum.end_walls)
+
+    @property
+    def particle_count(self) -> int:
+        """Number of grains that fill the drum to ``drum.fill_fraction`` (:func:`dem_cases.physics.particle_count`)."""
+        d = self.drum
+        return physics.particle_count(packing=self.packing_fraction, thickness=d.thickness,
+                                      fill_fraction=d.fill_fraction, radius=d.radius)
+
     @model_validator(mode="after")
     def _hertz_bound(self) -> "Scene":
-        times = physics.contact_times(self)
+        times = self.contact_times
         fraction = times.timestep_si / times.hertz_time_si
         if fraction > physics.HERTZ_BOUND:
             allowed = self.numerics.timestep_fraction * physics.HERTZ_BOUND / fraction

@@ -23,7 +23,7 @@ def _lint(root: Path) -> subprocess.CompletedProcess:
 def test_the_layers_are_kept():
     result = _lint(REPO)
     assert result.returncode == 0, result.stdout + result.stderr
-    assert "4 kept, 0 broken" in result.stdout
+    assert "5 kept, 0 broken" in result.stdout
 
 
 @pytest.mark.parametrize(("module", "line", "broken"), [
@@ -32,6 +32,7 @@ def test_the_layers_are_kept():
     ("drumflow/campaign/cost.py", "import drumflow.report.html", LAYERS),  # campaign importing the report
     ("model/paper.py", "import postproc", "model imports neither dem_cases nor postproc"),
     ("dem_cases/logs.py", "import model", "dem_cases imports neither postproc nor model"),
+    ("dem_cases/physics.py", "import dem_cases.spec", "dem_cases.physics takes numbers and imports no scene"),
 ])
 def test_an_arrow_running_back_up_is_caught(tmp_path, module, line, broken):
     for name in PACKAGES:

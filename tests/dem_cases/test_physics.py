@@ -6,7 +6,6 @@ import pytest
 from numpy.testing import assert_allclose
 
 from dem_cases import physics
-from dem_cases.spec import builtin_scene, load_scene
 
 STEEL_LIKE = dict(radius_m=1.5e-3, density_kg_m3=7800.0, youngs_modulus_pa=5.0e6, poisson_ratio=0.3)
 
@@ -38,16 +37,22 @@ def test_rayleigh_time_scales_with_radius_and_inverse_sqrt_modulus():
 
 
 def test_impact_speed_is_a_fall_across_the_drum():
-    scene = load_scene(builtin_scene("smoke"))
     # H = 10 d of 3 mm: a fall of 2H = 0.06 m from rest reaches sqrt(2 g 0.06) m/s
-    assert_allclose(physics.impact_speed_si(scene), math.sqrt(2 * 9.81 * 0.06), rtol=1e-12)
+    speed = physics.impact_speed_si(diameter_m=0.003, drum_radius=10.0, omega=0.02)
+    assert_allclose(speed, math.sqrt(2 * 9.81 * 0.06), rtol=1e-12)
 
 
-def test_contact_times_of_smoke_scene():
-    scene = load_scene(builtin_scene("smoke"))
-    times = physics.contact_times(scene)
+def test_impact_speed_is_the_wall_speed_when_the_drum_turns_fast():
+    # Omega = 3 sqrt(g/d) at H = 10 d: the wall moves at 30 sqrt(g d) = 5.15 m/s, faster than the fall
+    speed = physics.impact_speed_si(diameter_m=0.003, drum_radius=10.0, omega=3.0)
+    assert_allclose(speed, 30 * math.sqrt(9.81 * 0.003), rtol=1e-12)
+
+
+def test_contact_times_of_the_scenes_grains():
+    times = physics.contact_times(diameter_m=0.003, density_kg_m3=7800.0, youngs_modulus_pa=5.0e6, poisson_ratio=0.3,
+                                  timestep_fraction=0.06, impact_speed_m_s=1.0)
     assert_allclose(times.timestep_si, 0.06 * 3.24265e-4, rtol=1e-5)
-    assert times.timestep_si < physics.HERTZ_BOUND * times.hertz_time_si
+    assert_allclose(times.hertz_time_si, 6.36621e-4, rtol=1e-5)
 
 
 @pytest.mark.parametrize(("half_angle", "fill"), [(math.pi / 2, 0.5), (math.pi, 1.0), (0.0, 0.0)])
@@ -82,11 +87,10 @@ def test_fill_from_centroid_refuses_a_centroid_outside_the_drum():
         physics.fill_from_centroid(12.0, drum_radius=10.0)
 
 
-def test_particle_count_of_default_scene():
-    scene = load_scene(builtin_scene("default"))
+def test_particle_count_of_a_half_filled_drum():
     # nu W (f pi H^2 - delta 2 alpha H) / (pi / 6) with alpha = pi/2 for a half fill
     expected = 0.517 * 2.33 * (0.5 * math.pi * 400 - 0.215 * math.pi * 20) * 6 / math.pi
-    assert physics.particle_count(scene) == round(expected)
+    assert physics.particle_count(packing=0.517, thickness=2.33, fill_fraction=0.5, radius=20.0) == round(expected)
 
 
 def test_packing_for_fill_is_the_packing_unchanged_when_the_fill_was_right():
@@ -104,13 +108,18 @@ def test_packing_for_fill_recovers_the_packing_a_bed_really_had():
     """Grains sized with one packing that pack at another settle lower; the advice gives that other packing."""
     from scipy.optimize import brentq
 
-    scene = load_scene(builtin_scene("default"))
-    grains = physics.particle_count(scene)
+    radius, thickness, fill = 20.0, 2.33, 0.5
+    grains = physics.particle_count(packing=0.517, thickness=thickness, fill_fraction=fill, radius=radius)
     true_packing = 0.56
     # the fill at which `grains` packed at `true_packing` fill the drum
-    settled = brentq(lambda f: true_packing * scene.drum.thickness * physics.packed_area(f, scene.drum.radius)
-                     * 6.0 / math.pi - grains, 0.1, 0.9, xtol=1e-14)
-    assert settled < scene.drum.fill_fraction
-    got = physics.packing_for_fill(physics.packing_fraction(scene), radius=scene.drum.radius,
-                                   requested=scene.drum.fill_fraction, settled=settled)
+    settled = brentq(lambda f: true_packing * thickness * physics.packed_area(f, radius) * 6.0 / math.pi - grains,
+                     0.1, 0.9, xtol=1e-14)
+    assert settled < fill
+    got = physics.packing_for_fill(0.517, radius=radius, requested=fill, settled=settled)
     assert_allclose(got, true_packing, rtol=1e-3)  # the grain count was rounded to an integer
+
+
+def test_docstring_examples():
+    import doctest
+
+    assert doctest.testmod(physics).failed == 0

@@ -1,10 +1,13 @@
 """Scene validation: every bad input gives one line naming the field, exit 2, nothing written."""
 
+import math
 import subprocess
 import sys
 
 import pytest
+from numpy.testing import assert_allclose
 
+from dem_cases import physics
 from dem_cases.errors import SceneError
 from dem_cases.spec import builtin_scene, load_scene, parse_scene
 
@@ -149,3 +152,19 @@ def test_cli_check_prints_summary():
     result = run_cli("check", builtin_scene("smoke"))
     assert result.returncode == 0
     assert "valid scene" in result.stdout and "particle_count" in result.stdout
+
+
+def test_a_scene_derives_its_contact_times_from_its_grains():
+    scene = load_scene(builtin_scene("smoke"))
+    times = scene.contact_times
+    assert_allclose(times.timestep_si, 0.06 * 3.24265e-4, rtol=1e-5)
+    assert times.timestep_si < physics.HERTZ_BOUND * times.hertz_time_si
+    # H = 10 d of 3 mm: a fall of 2H = 0.06 m from rest
+    assert_allclose(scene.impact_speed_si, math.sqrt(2 * 9.81 * 0.06), rtol=1e-12)
+
+
+def test_a_scene_counts_its_grains_with_its_packing():
+    scene = load_scene(builtin_scene("default"))
+    expected = 0.517 * 2.33 * (0.5 * math.pi * 400 - 0.215 * math.pi * 20) * 6 / math.pi
+    assert scene.packing_fraction == physics.PACKING_BETWEEN_WALLS
+    assert scene.particle_count == round(expected)
