@@ -53,7 +53,7 @@ QUANTITIES = {
 
 def collect(workdir: Path) -> pd.DataFrame:
     """One row per case of the campaign under `workdir`: cost, fitted quantities and run checks."""
-    campaign = json.loads((workdir / "results" / "fit_campaign" / "tradeoff" / "campaign.json").read_text())
+    campaign = json.loads((workdir / "results" / "judge_campaign" / "tradeoff" / "campaign.json").read_text())
     rows = []
     for case in campaign["cases"]:
         name = case["case"]

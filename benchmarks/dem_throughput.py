@@ -37,7 +37,7 @@ VARIANTS = [
     ("skin 0.1 d", 1, 0.1, ""),
     ("skin 0.5 d", 1, 0.5, ""),
     ("skin 1.0 d", 1, 1.0, ""),
-    ("bins of one skin+d", 1, NEIGHBOR_SKIN, f" binsize {{binsize}}"),
+    ("bins of one skin+d", 1, NEIGHBOR_SKIN, " binsize {binsize}"),
     ("check every 5 steps", 1, NEIGHBOR_SKIN, " every 5 check yes"),
 ]
 

@@ -21,11 +21,11 @@ from model.equations import (
 )
 from model.errors import FitError, ModelError, ParameterError
 from model.fitting import (
-    CampaignFit,
-    CampaignProfile,
+    JointFit,
+    JointProfile,
     FlowAngleFit,
     ProfileFit,
-    fit_campaign,
+    fit_profiles_jointly,
     fit_flow_angle,
     fit_profile,
 )
@@ -33,16 +33,16 @@ from model.profile_fit import FitRows, fit_profile_file, select_fit_rows
 from model.regimes import ExponentialRegime, LinearRegime, Regimes, resolved_depths
 
 __all__ = [
-    "CampaignFit",
+    "JointFit",
     "FitRows",
-    "CampaignProfile",
+    "JointProfile",
     "ExponentialRegime",
     "FitError",
     "FlowAngleFit",
     "LinearRegime",
     "ProfileFit",
     "Regimes",
-    "fit_campaign",
+    "fit_profiles_jointly",
     "fit_flow_angle",
     "fit_profile",
     "fit_profile_file",

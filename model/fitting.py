@@ -2,7 +2,7 @@ r"""Fits of measured profiles to the model: one profile, a campaign, and the flo
 
 This module owns the estimation of gamma0, lambda and R from velocity profiles
 (:func:`fit_profile`), the paper's joint fit of a set of profiles
-(:func:`fit_campaign`) and the fit of Eq. 14 (:func:`fit_flow_angle`).
+(:func:`fit_profiles_jointly`) and the fit of Eq. 14 (:func:`fit_flow_angle`).
 
 Method
 ------
@@ -38,11 +38,11 @@ from model.errors import FitError, ParameterError
 from model.regimes import SIGNIFICANCE, Regimes, classify_regimes, noise_only_regimes
 
 __all__ = [
-    "CampaignFit",
-    "CampaignProfile",
+    "JointFit",
+    "JointProfile",
     "FlowAngleFit",
     "ProfileFit",
-    "fit_campaign",
+    "fit_profiles_jointly",
     "fit_flow_angle",
     "fit_profile",
 ]
@@ -450,7 +450,7 @@ def _degenerate(regimes, n, dof, form, omega, H, errors, *, reason, chi2_red=Non
 
 
 @dataclass(frozen=True)
-class CampaignProfile:
+class JointProfile:
     """One profile of a campaign fit.
 
     Attributes
@@ -479,8 +479,8 @@ class CampaignProfile:
 
 
 @dataclass(frozen=True)
-class CampaignFit:
-    """The result of :func:`fit_campaign`.
+class JointFit:
+    """The result of :func:`fit_profiles_jointly`.
 
     Attributes
     ----------
@@ -536,8 +536,8 @@ class CampaignFit:
         }
 
 
-def _campaign_profile(item, index):
-    if isinstance(item, CampaignProfile):
+def _joint_profile(item, index):
+    if isinstance(item, JointProfile):
         fields = {k: getattr(item, k) for k in ("z", "v", "v_err", "omega", "H", "frame", "label")}
     elif isinstance(item, Mapping):
         unknown = set(item) - {"z", "v", "v_err", "omega", "H", "frame", "label"}
@@ -550,7 +550,7 @@ def _campaign_profile(item, index):
                 msg = f"profiles[{index}] needs the key {key!r}"
                 raise ParameterError(msg)
     else:
-        msg = f"profiles[{index}] must be a CampaignProfile or a mapping, got {type(item).__name__}"
+        msg = f"profiles[{index}] must be a JointProfile or a mapping, got {type(item).__name__}"
         raise ParameterError(msg)
     if fields["frame"] not in ("bed", "lab"):
         msg = f"profiles[{index}].frame={fields['frame']!r} must be 'bed' or 'lab'"
@@ -565,14 +565,14 @@ def _campaign_profile(item, index):
     return {"z": z, "y": v - drum, "sigma": v_err, "omega": omega, "H": H, "label": str(label)}
 
 
-def fit_campaign(profiles, *, thickness="free", form="asymptotic"):
+def fit_profiles_jointly(profiles, *, thickness="free", form="asymptotic"):
     r"""Fit gamma0 and lambda shared by a set of profiles, with R per profile (the paper's Fig. 2b).
 
     Parameters
     ----------
-    profiles : sequence of CampaignProfile or mapping
+    profiles : sequence of JointProfile or mapping
         Each with ``z``, ``v``, ``v_err`` and optionally ``omega``, ``H``,
-        ``frame`` ("bed" or "lab") and ``label``; see :class:`CampaignProfile`.
+        ``frame`` ("bed" or "lab") and ``label``; see :class:`JointProfile`.
         A mapping uses the same keys, so a Snakemake rule can pass rows of a
         table.
     thickness : {"free", "eq17"}
@@ -584,7 +584,7 @@ def fit_campaign(profiles, *, thickness="free", form="asymptotic"):
 
     Returns
     -------
-    CampaignFit
+    JointFit
 
     Raises
     ------
@@ -604,7 +604,7 @@ def fit_campaign(profiles, *, thickness="free", form="asymptotic"):
     >>> from model import velocity_profile
     >>> z = np.linspace(-20.0, -0.25, 40)
     >>> runs = [{"z": z, "v": velocity_profile(z, gamma0=0.6, lam=2.0, R=r), "v_err": 0.01 + 0 * z} for r in (3.0, 6.0)]
-    >>> fit = fit_campaign(runs)
+    >>> fit = fit_profiles_jointly(runs)
     >>> round(fit.gamma0, 3), round(fit.lam, 3), fit.R.round(3).tolist()
     (0.6, 2.0, [3.0, 6.0])
     """
@@ -615,7 +615,7 @@ def fit_campaign(profiles, *, thickness="free", form="asymptotic"):
     if isinstance(profiles, Mapping) or not isinstance(profiles, Sequence) or len(profiles) == 0:
         msg = "profiles must be a non-empty sequence of profiles"
         raise ParameterError(msg)
-    data = [_campaign_profile(p, i) for i, p in enumerate(profiles)]
+    data = [_joint_profile(p, i) for i, p in enumerate(profiles)]
     k = len(data)
     if thickness == "eq17":
         for i, d in enumerate(data):
@@ -689,7 +689,7 @@ def fit_campaign(profiles, *, thickness="free", form="asymptotic"):
     chi2_each = np.array(
         [float(np.sum(((sol.x[0] * velocity_shape(d["z"], sol.x[1], r, form) - d["y"]) / d["sigma"]) ** 2)) for d, r in zip(data, Rs, strict=True)]
     )
-    return CampaignFit(
+    return JointFit(
         gamma0=float(sol.x[0]),
         gamma0_err=float(err[0]),
         lam=float(sol.x[1]),

@@ -32,11 +32,11 @@ from postproc.errors import (
 )
 from postproc.geometry import DrumGeometry, FreeSurface, find_free_surface, fit_bed_rotation
 from postproc.kernels import make_kernel
-from postproc.profiles import CSV_COLUMNS, DepthProfile, ProfileSettings, coarse_grain, coarse_grain_dumps
+from postproc.profiles import PROFILE_COLUMNS, DepthProfile, ProfileSettings, coarse_grain, coarse_grain_dumps
 from postproc.steady import SteadyWindow, block_mean, block_ratio, find_steady_window, mser_truncation
 
 __all__ = [
-    "CSV_COLUMNS",
+    "PROFILE_COLUMNS",
     "DepthProfile",
     "DrumGeometry",
     "DumpFormatError",

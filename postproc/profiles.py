@@ -64,7 +64,7 @@ from postproc.kernels import KERNELS, make_kernel, spread_to_bins
 from postproc.steady import SteadyWindow, block_mean, block_ratio, find_steady_window
 
 #: The CSV's leading columns, in this order (the contract with :mod:`model`).
-CSV_COLUMNS = PROFILE_COLUMNS
+PROFILE_COLUMNS = PROFILE_COLUMNS
 #: Columns that follow them.
 CSV_EXTRA_COLUMNS = ("velocity_z", "velocity_z_err", "temperature_err", "velocity_rel_nominal", "velocity_rel_nominal_err")
 
@@ -384,7 +384,7 @@ class DepthProfile:
         return self.metadata["noise_floor"]
 
     def to_dataframe(self) -> pd.DataFrame:
-        """The CSV table: :data:`CSV_COLUMNS` first, then the extra columns."""
+        """The CSV table: :data:`PROFILE_COLUMNS` first, then the extra columns."""
         data = {
             "z": self.bin_centers,
             "velocity": self.velocity,

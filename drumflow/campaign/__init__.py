@@ -12,7 +12,7 @@ functions, and so can a notebook.
 from drumflow.campaign.cases import Case, apply_overrides, case_scene, expand_campaign, scene_file
 from drumflow.campaign.cost import cost_table
 from drumflow.campaign.errors import CampaignError
-from drumflow.campaign.fits import fit_campaign_cases, load_case_fits
+from drumflow.campaign.fits import fit_across_cases, load_case_fits
 from drumflow.campaign.verdicts import judge_claims
 
 __all__ = [
@@ -22,7 +22,7 @@ __all__ = [
     "case_scene",
     "cost_table",
     "expand_campaign",
-    "fit_campaign_cases",
+    "fit_across_cases",
     "judge_claims",
     "load_case_fits",
     "scene_file",

@@ -3,7 +3,7 @@ r"""A campaign's fits: Eq. 11 to each case, and the fits that span its cases.
 - :func:`load_case_fits` reads each case's fit record, the one that
   :func:`model.fit_profile_file` writes for ``python -m model fit`` and the
   workflow alike;
-- :func:`fit_campaign_cases` fits gamma0 and lambda shared by every case,
+- :func:`fit_across_cases` fits gamma0 and lambda shared by every case,
   theta against Omega (Eq. 14) in each series of cases that differ in Omega
   alone, and compares the fitted flowing-layer thickness R with Eq. 17,
   R = H (4 Omega / 3 gamma0)^(1/2).
@@ -22,10 +22,10 @@ import numpy as np
 
 from drumflow.campaign.errors import CampaignError
 from drumflow_base.profile_table import read_profile_table
-from model import ModelError, fit_campaign, fit_flow_angle, flowing_layer_thickness, select_fit_rows
+from model import ModelError, fit_flow_angle, fit_profiles_jointly, flowing_layer_thickness, select_fit_rows
 from model.fitting import MIN_POINTS
 
-__all__ = ["fit_campaign_cases", "load_case_fits"]
+__all__ = ["fit_across_cases", "load_case_fits"]
 
 
 # --- the campaign ---------------------------------------------------------------------------
@@ -84,7 +84,7 @@ def _shared_fit(records: list[dict], form: str) -> dict:
     if not profiles:
         return {"status": "failed", "reason": f"no case has a profile with {MIN_POINTS} rows or more inside the bed"}
     try:
-        fit = fit_campaign(profiles, thickness="free", form=form)
+        fit = fit_profiles_jointly(profiles, thickness="free", form=form)
     except ModelError as exc:
         return {"status": "failed", "reason": str(exc)}
     out = fit.to_dict()
@@ -153,7 +153,7 @@ def _thickness_scaling(records: list[dict], shared: dict) -> dict:
     return out
 
 
-def fit_campaign_cases(records: list[dict], *, form: str = "asymptotic") -> dict:
+def fit_across_cases(records: list[dict], *, form: str = "asymptotic") -> dict:
     """The campaign fits: gamma0 and lambda shared by all cases, Eq. 14, and R against Eq. 17.
 
     Parameters
@@ -169,7 +169,7 @@ def fit_campaign_cases(records: list[dict], *, form: str = "asymptotic") -> dict
     dict
         JSON-ready, with ``cases`` (one row per case: omega, H, theta, the
         single-case fit, R of the shared fit and R of Eq. 17 from the shared
-        gamma0), ``shared`` (:meth:`model.CampaignFit.to_dict` and a
+        gamma0), ``shared`` (:meth:`model.JointFit.to_dict` and a
         ``status``), ``flow_angle`` (Eq. 14: phi_M and p) and
         ``thickness_scaling`` (R = c H Omega^(1/2)). A part that cannot be
         fitted has ``status: "failed"`` and a ``reason`` instead of values.

@@ -72,7 +72,7 @@ def judge_claims(result: dict) -> list[dict]:
     Parameters
     ----------
     result : dict
-        The output of :func:`fit_campaign_cases` (without ``verdicts``).
+        The output of :func:`fit_across_cases` (without ``verdicts``).
 
     Returns
     -------

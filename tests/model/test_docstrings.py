@@ -20,7 +20,7 @@ def test_public_api_is_keyword_only_after_the_first_argument():
 
     import model
 
-    for name in ("velocity_profile", "viscous_stress_profile", "volume_fraction_profile", "flow_angle", "fit_campaign"):
+    for name in ("velocity_profile", "viscous_stress_profile", "volume_fraction_profile", "flow_angle", "fit_profiles_jointly"):
         params = list(inspect.signature(getattr(model, name)).parameters.values())
         assert params[0].kind is inspect.Parameter.POSITIONAL_OR_KEYWORD
         assert all(p.kind is inspect.Parameter.KEYWORD_ONLY for p in params[1:]), name

@@ -10,9 +10,9 @@ import pytest
 from numpy.testing import assert_allclose
 
 from model import (
-    CampaignProfile,
+    JointProfile,
     FitError,
-    fit_campaign,
+    fit_profiles_jointly,
     fit_flow_angle,
     fit_profile,
     flowing_layer_thickness,
@@ -236,7 +236,7 @@ def _campaign(omegas, *, frame, seed, rel_noise=0.03):
 @pytest.mark.parametrize("thickness", ["eq17", "free"])
 def test_campaign_gives_back_the_shared_parameters(frame, thickness):
     omegas = (0.001, 0.002, 0.004)
-    fit = fit_campaign(_campaign(omegas, frame=frame, seed=9), thickness=thickness)
+    fit = fit_profiles_jointly(_campaign(omegas, frame=frame, seed=9), thickness=thickness)
     assert fit.converged
     assert abs(fit.gamma0 - 0.63) <= 4 * fit.gamma0_err
     assert abs(fit.lam - 3.62) <= 4 * fit.lam_err
@@ -252,8 +252,8 @@ def test_campaign_noise_free_is_exact():
         R = flowing_layer_thickness(H=H, omega=omega, gamma0=0.63)
         z = depth_grid(gamma0=0.63, lam=3.62, R=R)
         v = velocity_profile(z, gamma0=0.63, lam=3.62, R=R, omega=omega, H=H)
-        runs.append(CampaignProfile(z=z, v=v, v_err=np.full_like(z, 1e-3), omega=omega, H=H, frame="lab"))
-    fit = fit_campaign(runs, thickness="eq17")
+        runs.append(JointProfile(z=z, v=v, v_err=np.full_like(z, 1e-3), omega=omega, H=H, frame="lab"))
+    fit = fit_profiles_jointly(runs, thickness="eq17")
     assert_allclose([fit.gamma0, fit.lam], [0.63, 3.62], rtol=1e-8)
     assert fit.chi2_red < 1e-12
 
@@ -261,15 +261,15 @@ def test_campaign_noise_free_is_exact():
 def test_campaign_rejects_bad_input():
     runs = _campaign((0.001, 0.002), frame="bed", seed=2)
     with pytest.raises(ValueError, match=r"^thickness='tied' must be"):
-        fit_campaign(runs, thickness="tied")
+        fit_profiles_jointly(runs, thickness="tied")
     with pytest.raises(ValueError, match=r"^profiles\[1\] needs omega > 0 and H"):
-        fit_campaign([runs[0], {**runs[1], "omega": 0.0}], thickness="eq17")
+        fit_profiles_jointly([runs[0], {**runs[1], "omega": 0.0}], thickness="eq17")
     with pytest.raises(ValueError, match=r"^profiles\[0\] needs the key 'v_err'"):
-        fit_campaign([{k: v for k, v in runs[0].items() if k != "v_err"}])
+        fit_profiles_jointly([{k: v for k, v in runs[0].items() if k != "v_err"}])
     with pytest.raises(ValueError, match=r"^profiles\[0\] has unknown keys \['velocity'\]"):
-        fit_campaign([{**runs[0], "velocity": 1.0}])
+        fit_profiles_jointly([{**runs[0], "velocity": 1.0}])
     with pytest.raises(ValueError, match=r"^profiles\[0\]: v contains nan"):
-        fit_campaign([{**runs[0], "v": np.full_like(runs[0]["v"], np.nan)}])
+        fit_profiles_jointly([{**runs[0], "v": np.full_like(runs[0]["v"], np.nan)}])
 
 
 # --- Eq. 14 ------------------------------------------------------------------------------

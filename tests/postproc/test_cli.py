@@ -11,7 +11,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 from postproc.cli import cli
-from postproc.profiles import CSV_COLUMNS
+from postproc.profiles import PROFILE_COLUMNS
 from postproc.synthetic import SyntheticDrum
 
 SEED = 31337
@@ -32,7 +32,7 @@ def test_profiles_with_scene_writes_csv_and_sidecar(synthetic_run, tmp_path, cap
     assert cli(["profiles", str(root / "dumps"), "-o", str(out), "--scene", str(root / "scene.json")]) == 0
     assert "theta =" in capsys.readouterr().out
     table = pd.read_csv(out)
-    assert tuple(table.columns[: len(CSV_COLUMNS)]) == CSV_COLUMNS
+    assert tuple(table.columns[: len(PROFILE_COLUMNS)]) == PROFILE_COLUMNS
     side = json.loads(out.with_suffix(".json").read_text())
     for key in ("theta_deg", "theta_err_deg", "frames_total", "frames_used", "t_start_s", "strip_half_width",
                 "kernel", "kernel_width", "bed_omega", "noise_floor", "omega", "drum_radius"):

@@ -18,7 +18,7 @@ from postproc.dumps import read_dumps
 from postproc.errors import EmptyStripError, SettingsError
 from postproc.geometry import DrumGeometry
 from postproc.kernels import make_kernel
-from postproc.profiles import CSV_COLUMNS, ProfileSettings, coarse_grain, coarse_grain_dumps, noise_floor
+from postproc.profiles import PROFILE_COLUMNS, ProfileSettings, coarse_grain, coarse_grain_dumps, noise_floor
 from postproc.synthetic import SyntheticDrum
 
 SEED = 99991
@@ -140,7 +140,7 @@ def test_estimated_thickness_and_radius(frames, geometry):
 
 def test_profile_table_and_sidecar(synthetic_profile):
     table = synthetic_profile.to_dataframe()
-    assert tuple(table.columns[: len(CSV_COLUMNS)]) == CSV_COLUMNS
+    assert tuple(table.columns[: len(PROFILE_COLUMNS)]) == PROFILE_COLUMNS
     assert "velocity_z" in table.columns
     assert synthetic_profile.bin_edges.size == synthetic_profile.z.size + 1
     assert_allclose(np.diff(synthetic_profile.bin_edges), 0.5)

@@ -17,9 +17,9 @@ def test_every_config_dry_runs(config, tmp_path):
     result = run_snakemake(tmp_path, "-n", "--cores", "2", "--configfile", str(config))
     assert result.returncode == 0, result.stdout[-4000:]
     campaign = yaml.safe_load(config.read_text())["campaign"]["name"]
-    for rule in ("render_deck", "run_liggghts", "coarse_grain_profiles", "fit_profile", "fit_campaign", "plot_campaign"):
+    for rule in ("render_deck", "run_liggghts", "coarse_grain_profiles", "fit_profile", "judge_campaign", "plot_campaign"):
         assert f"rule {rule}:" in result.stdout
-    assert f"results/fit_campaign/{campaign}/campaign.json" in result.stdout
+    assert f"results/judge_campaign/{campaign}/campaign.json" in result.stdout
     assert not (tmp_path / "results").exists()
 
 

@@ -120,7 +120,7 @@ def test_every_case_has_its_outputs_under_results_rule_case(smoke):
             assert any((results / rule / case).iterdir()), f"results/{rule}/{case} is empty"
             assert (smoke["workdir"] / "logs" / rule / f"{case}.log").is_file()
             assert (results / "benchmarks" / rule / f"{case}.tsv").is_file()
-    campaign = json.loads((results / "fit_campaign" / "smoke" / "campaign.json").read_text())
+    campaign = json.loads((results / "judge_campaign" / "smoke" / "campaign.json").read_text())
     assert [row["case"] for row in campaign["cases"]] == cases
     assert campaign["flow_angle"]["status"] == "fitted"
 

@@ -99,7 +99,7 @@ localrules:
     all,
     render_deck,
     fit_profile,
-    fit_campaign,
+    judge_campaign,
     plot_case,
     plot_campaign,
     tabulate_cost,

@@ -24,16 +24,16 @@ rule fit_profile:
         "../scripts/fit_profile.py"
 
 
-rule fit_campaign:
+rule judge_campaign:
     input:
         fits=expand(rules.fit_profile.output.fit, case=sorted(CASES)),
         profiles=expand(rules.coarse_grain_profiles.output.profiles, case=sorted(CASES)),
     output:
-        campaign="results/fit_campaign/{campaign}/campaign.json",
+        campaign="results/judge_campaign/{campaign}/campaign.json",
     log:
-        "logs/fit_campaign/{campaign}.log",
+        "logs/judge_campaign/{campaign}.log",
     benchmark:
-        "results/benchmarks/fit_campaign/{campaign}.tsv"
+        "results/benchmarks/judge_campaign/{campaign}.tsv"
     threads: 1
     resources:
         mem_mb=2000,
@@ -42,4 +42,4 @@ rule fit_campaign:
         cases=case_table(),
         form=lookup(dpath="fit/form", within=config),
     script:
-        "../scripts/fit_campaign.py"
+        "../scripts/judge_campaign.py"

@@ -51,7 +51,7 @@ rule plot_case:
 
 rule plot_campaign:
     input:
-        campaign=rules.fit_campaign.output.campaign,
+        campaign=rules.judge_campaign.output.campaign,
     output:
         theta=report(
             "results/plot_campaign/{campaign}/theta.png",
@@ -93,7 +93,7 @@ rule tabulate_cost:
             step: expand(getattr(rules, step).benchmark, case=sorted(CASES))
             for step in BENCHMARKED_PER_CASE
         },
-        fit_campaign=rules.fit_campaign.benchmark,
+        judge_campaign=rules.judge_campaign.benchmark,
     output:
         cost=report(
             "results/tabulate_cost/{campaign}/cost.html",

@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 from numpy.testing import assert_allclose
 
-from drumflow.campaign.fits import fit_campaign_cases, load_case_fits
+from drumflow.campaign.fits import fit_across_cases, load_case_fits
 from drumflow.campaign.verdicts import judge_claims
 from model import fit_profile_file, flowing_layer_thickness, velocity_profile
 
@@ -41,7 +41,7 @@ def test_the_campaign_fit_recovers_gamma0_lambda_eq14_and_eq17(tmp_path):
         path.write_text(json.dumps(fit_profile_file(csv, omega=omega, wall_margin=1.0)))
         paths.append(path)
         cases.append({"case": name})
-    result = fit_campaign_cases(load_case_fits(paths, cases))
+    result = fit_across_cases(load_case_fits(paths, cases))
     shared = result["shared"]
     assert shared["status"] == "fitted", shared["reason"]
     assert_allclose([shared["gamma0"], shared["lam"]], [GAMMA0, LAM], rtol=1e-3)
@@ -66,7 +66,7 @@ def test_eq14_is_fitted_to_each_series_apart(tmp_path):
             path.write_text(json.dumps(fit_profile_file(csv, omega=omega, wall_margin=1.0)))
             paths.append(path)
             cases.append({"case": name, "series": series})
-    result = fit_campaign_cases(load_case_fits(paths, cases))
+    result = fit_across_cases(load_case_fits(paths, cases))
     angle = result["flow_angle"]
     assert angle["series"] == "main"
     assert_allclose([angle["phi_M"], angle["p"]], [PHI_M, P], rtol=1e-6)
@@ -82,7 +82,7 @@ def test_a_campaign_too_small_for_eq14_says_why_instead_of_failing(tmp_path):
     csv, _ = _write_case(tmp_path / "one", 0.02)
     path = tmp_path / "one.json"
     path.write_text(json.dumps(fit_profile_file(csv, omega=0.02)))
-    result = fit_campaign_cases(load_case_fits([path], [{"case": "one"}]))
+    result = fit_across_cases(load_case_fits([path], [{"case": "one"}]))
     assert result["flow_angle"]["status"] == "failed"
     assert "at least 3 points" in result["flow_angle"]["reason"]
     assert result["thickness_scaling"]["status"] == "failed"
