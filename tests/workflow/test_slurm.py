@@ -3,7 +3,8 @@
 ``slurm_localhost.sh`` installs Debian's slurm-wlm and munge if they are
 missing and starts munged, slurmctld and slurmd with their state in a
 temporary folder; the test skips, saying why, where that cannot be done (not
-root, no apt-get, a daemon that will not start). One smoke case is then run
+root, no apt-get, a daemon that will not start), and fails instead under
+``DRUMFLOW_STRICT=1`` (tests/conftest.py), as in CI. One smoke case is then run
 with ``--profile profiles/slurm``: LIGGGHTS, the coarse-graining and the
 drum picture go to SLURM as jobs, the cheap rules run locally.
 """
