@@ -239,6 +239,7 @@ def _profiles(args) -> int:
             f"frames {md['window']['start_frame']}-{md['window']['stop_frame'] - 1} of {md['frames_total']} "
             f"({md['window']['n_blocks']} blocks), bed omega = {md['bed_omega']:.5g} sqrt(g/d), "
             f"noise floor = {md['noise_floor']:.2g} sqrt(g d)"
+            + ("" if md["steady"] else f"; NOT STEADY: {md['steady_reason']}")
         )
     return 0
 

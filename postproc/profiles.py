@@ -12,7 +12,10 @@ and a :class:`~postproc.geometry.DrumGeometry` and returns a
    record the kinetic energy, and keep the grains near the strip.
 2. **The window** (:mod:`postproc.steady`): MSER on the kinetic-energy and
    theta series picks the first frame; blocks are sized from the
-   autocorrelation time.
+   autocorrelation time. The sidecar's ``steady`` (true or false) and
+   ``steady_reason`` (null, or one line with the numbers) say whether the run
+   reached a steady state within the frames read and the window holds enough
+   correlation times.
 3. **The profiles**: in the strip :math:`|x| \le a` about the centre, each
    grain's volume is spread over depth by the kernel
    (:mod:`postproc.kernels`), giving per bin and frame the grain volume
@@ -746,6 +749,8 @@ def _profiles_from_records(records, used, window: SteadyWindow, kernel, geometry
     t_unit = geometry.time_unit_si
     start_step = int(steps[window.start])
     metadata = {
+        "steady": window.steady,
+        "steady_reason": window.steady_reason,
         "theta_deg": float(theta_mean),
         "theta_err_deg": float(theta_err),
         "frames_total": len(records),

@@ -13,9 +13,15 @@ This module owns the statistics over time:
   the squared standard error of the mean of what is kept. Cutting too little
   keeps the transient's bias; cutting too much inflates the error. When the
   minimum falls at the limit :math:`m/2`, the series is still drifting (or
-  too short) and a :class:`SteadyStateWarning` says so.
+  too short).
 * :func:`find_steady_window` applies it to the kinetic-energy and theta
-  series and keeps the later of the two starts.
+  series and keeps the later of the two starts. Its :class:`SteadyWindow`
+  says whether the window is a steady average (``steady``) and, when not,
+  why (``steady_reason``, one line with the numbers): a series still
+  drifting, or a window too short for :data:`MIN_BLOCKS` blocks of 3
+  correlation times. :mod:`postproc.profiles` writes both into the sidecar,
+  so the verdict is data that the fit, the campaign and the report carry on,
+  not a warning that only a terminal sees.
 * :func:`integrated_autocorrelation_time` (Sokal's windowed estimator) and
   :func:`choose_block_count` size the blocks so that each is several
   correlation times long.
@@ -29,7 +35,6 @@ Times are counted in frames here; the caller converts.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -37,8 +42,8 @@ import numpy as np
 from postproc.errors import SteadyStateError
 
 
-class SteadyStateWarning(UserWarning):
-    """The averaging window may still hold the transient, or its blocks are short."""
+MIN_BLOCKS = 4
+"""A steady window holds at least this many blocks of 3 correlation times."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +63,14 @@ class SteadyWindow:
         window, in frames.
     method : str
         ``"mser-5"`` or ``"given"``.
+    steady : bool
+        False when the run may not have reached a steady state within the
+        frames read (a series still drifting) or the window is too short for
+        :data:`MIN_BLOCKS` blocks of 3 correlation times, so that the
+        standard errors may be underestimated.
+    steady_reason : str or None
+        None when steady; else one line saying which test failed, with its
+        numbers.
     """
 
     start: int
@@ -67,6 +80,8 @@ class SteadyWindow:
     n_blocks: int
     autocorrelation_frames: float
     method: str
+    steady: bool = True
+    steady_reason: str | None = None
 
     @property
     def n_frames(self) -> int:
@@ -171,23 +186,34 @@ def integrated_autocorrelation_time(series, c: float = 5.0) -> float:
     return max(1.0, tau)
 
 
-def choose_block_count(n_frames: int, tau: float, min_blocks: int = 4, max_blocks: int = 20) -> int:
+def choose_block_count(n_frames: int, tau: float, min_blocks: int = MIN_BLOCKS, max_blocks: int = 20) -> int:
     """Blocks of at least 3 correlation times, between `min_blocks` and `max_blocks`.
 
-    Warns with :class:`SteadyStateWarning` when the window is too short for
-    `min_blocks` such blocks, since the errors may then be underestimated.
+    A window too short for `min_blocks` such blocks still gets `min_blocks`
+    (at most half its frames); :func:`short_window_reason` says so, since the
+    errors may then be underestimated.
     """
     length = max(1.0, 3.0 * tau)
-    n_blocks = int(n_frames // length)
-    if n_blocks < min_blocks:
-        warnings.warn(
-            f"the averaging window has {n_frames} frames, too few for {min_blocks} blocks of "
-            f"3 correlation times ({tau:.1f} frames each); the standard errors may be underestimated",
-            SteadyStateWarning,
-            stacklevel=2,
-        )
-        n_blocks = min_blocks
+    n_blocks = max(int(n_frames // length), min_blocks)
     return int(min(n_blocks, max_blocks, n_frames // 2))
+
+
+def short_window_reason(n_frames: int, tau: float, min_blocks: int = MIN_BLOCKS) -> str | None:
+    """Why a window of `n_frames` is too short for `min_blocks` blocks of 3 correlation times, or None."""
+    if n_frames >= min_blocks * max(1.0, 3.0 * tau):
+        return None
+    return (f"the averaging window holds {n_frames} frames, fewer than {min_blocks} blocks of 3 correlation times"
+            f" ({tau:.1f} frames each, {min_blocks * max(1.0, 3.0 * tau):.0f} frames): the standard errors may be"
+            " underestimated")
+
+
+def _drift_reason(name: str, n_frames: int, cut: tuple[int, int, int], batch_size: int, where: str) -> str | None:
+    """Why `name` counts as still drifting over `n_frames` frames, or None, from its MSER result."""
+    _, best, d_max = cut
+    if best != d_max:
+        return None
+    return (f"the {name} series is still drifting {where}: MSER-{batch_size} would cut the most it may,"
+            f" {d_max * batch_size} of {n_frames} frames")
 
 
 def find_steady_window(
@@ -221,6 +247,11 @@ def find_steady_window(
     Returns
     -------
     SteadyWindow
+        With ``steady`` False and the reason when a series is still drifting
+        (with an automatic start: MSER on the frames read cuts the most it
+        may; with a given start: MSER on the window itself would cut the most
+        it may) or the window is too short for :data:`MIN_BLOCKS` blocks of
+        3 correlation times.
 
     Raises
     ------
@@ -249,24 +280,24 @@ def find_steady_window(
         start_ke, start_th = ke_cut[0] * batch_size, th_cut[0] * batch_size
         start = max(start_ke, start_th)
         method = "mser-5" if batch_size == 5 else f"mser-{batch_size}"
-        for name, (_, best, d_max) in (("kinetic energy", ke_cut), ("theta", th_cut)):
-            if best == d_max:
-                warnings.warn(
-                    f"the {name} series is still drifting at the middle of the {stop} frames (MSER would "
-                    "cut the most it may): the run may not have reached a steady state, or is too short",
-                    SteadyStateWarning,
-                    stacklevel=2,
-                )
+        reasons = [_drift_reason(name, stop, cut, batch_size, f"at the middle of the {stop} frames read")
+                   for name, cut in (("kinetic energy", ke_cut), ("theta", th_cut))]
     else:
         start_ke = start_th = None
         start = int(start)
         method = "given"
+        reasons = []
     if not 0 <= start < stop:
         msg = f"start frame {start} must be in [0, {stop})"
         raise SteadyStateError(msg)
     if stop - start < min_frames:
         msg = f"the averaging window holds {stop - start} frames; at least {min_frames} are needed"
         raise SteadyStateError(msg)
+    if method == "given" and stop - start >= 2 * batch_size:
+        n_window = stop - start
+        reasons = [_drift_reason(name, n_window, _mser(series[start:stop], batch_size), batch_size,
+                                 f"within the given window of {n_window} frames")
+                   for name, series in (("kinetic energy", ke), ("theta", th))]
     tau = max(
         integrated_autocorrelation_time(ke[start:stop]),
         integrated_autocorrelation_time(th[start:stop]),
@@ -276,7 +307,11 @@ def find_steady_window(
     elif not 2 <= n_blocks <= (stop - start):
         msg = f"blocks={n_blocks} must be between 2 and the {stop - start} frames of the window"
         raise SteadyStateError(msg)
-    return SteadyWindow(start, stop, start_ke, start_th, int(n_blocks), float(tau), method)
+    reasons.append(short_window_reason(stop - start, tau))
+    reasons = [r for r in reasons if r]
+    reason = None if not reasons else "; ".join(reasons)
+    return SteadyWindow(start, stop, start_ke, start_th, int(n_blocks), float(tau), method,
+                        steady=not reasons, steady_reason=reason)
 
 
 def _block_slices(n: int, n_blocks: int) -> list[slice]:

@@ -8,12 +8,14 @@ a small relative allowance, from the deviations measured when this was
 written (given per test).
 """
 
+import json
 from dataclasses import replace
 
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from model.profile_fit import fit_profile_file
 from postproc.dumps import read_dumps
 from postproc.errors import EmptyStripError, SettingsError
 from postproc.geometry import DrumGeometry
@@ -151,6 +153,24 @@ def test_profile_table_and_sidecar(synthetic_profile):
         assert side[key] is not None, key
     assert side["frames_total"] == 60 and side["frames_used"] == 60 - side["window"]["start_frame"]
     assert len(side["time_series"]["theta_deg"]) == 60
+
+
+def test_the_steady_flag_reaches_the_sidecar_and_the_fit_record(synthetic_profile, tmp_path):
+    """A run still relaxing when its frames end says so in its sidecar and its fit, not only in a warning."""
+    side = synthetic_profile.sidecar()
+    assert (side["steady"], side["steady_reason"]) == (True, None)
+
+    drum = SyntheticDrum()
+    drum.write_dumps(tmp_path / "run", 40, seed=1, kind="binary", transient_frames=20.0)
+    profile = coarse_grain_dumps([tmp_path / "run" / "dumps"], DrumGeometry.from_scene(tmp_path / "run" / "scene.json"))
+    csv_path, json_path = profile.write(tmp_path / "profiles.csv")
+    sidecar = json.loads(json_path.read_text())
+    assert sidecar["steady"] is False
+    assert sidecar["steady_reason"].startswith(
+        "the kinetic energy series is still drifting at the middle of the 40 frames read:"
+        " MSER-5 would cut the most it may, 20 of 40 frames")
+    record = fit_profile_file(csv_path, wall_margin=1.0)
+    assert (record["steady"], record["steady_reason"]) == (False, sidecar["steady_reason"])
 
 
 def test_a_strip_of_no_grains(frames, geometry):

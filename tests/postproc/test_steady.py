@@ -8,7 +8,7 @@ from numpy.testing import assert_allclose
 
 from postproc.errors import SteadyStateError
 from postproc.steady import (
-    SteadyStateWarning,
+    MIN_BLOCKS,
     block_mean,
     block_ratio,
     find_steady_window,
@@ -101,12 +101,51 @@ def test_window_uses_the_later_cut_and_sizes_blocks():
     assert w.block_frames >= 3 * w.autocorrelation_frames - 1
 
 
-def test_window_warns_when_still_drifting():
+def test_a_steady_window_says_so():
+    rng = np.random.default_rng(SEED)
+    n = 300
+    t = np.arange(n)
+    w = find_steady_window(1.0 + 2.0 * np.exp(-t / 10) + 0.02 * rng.standard_normal(n),
+                           40 + 0.3 * rng.standard_normal(n))
+    assert (w.steady, w.steady_reason) == (True, None)
+
+
+def test_a_drifting_series_is_flagged_with_its_numbers_not_warned():
+    """Once only a warning on stderr (an error under pytest's filterwarnings), now data in the window."""
     rng = np.random.default_rng(SEED)
     t = np.arange(200.0)
-    with pytest.warns(SteadyStateWarning) as record:
-        find_steady_window(1 + 0.01 * t, 40 + 0.1 * rng.standard_normal(t.size))
-    assert any("may not have reached a steady state" in str(w.message) for w in record)
+    w = find_steady_window(1 + 0.01 * t, 40 + 0.1 * rng.standard_normal(t.size))
+    assert w.steady is False
+    assert w.steady_reason.startswith(
+        "the kinetic energy series is still drifting at the middle of the 200 frames read:"
+        " MSER-5 would cut the most it may, 100 of 200 frames"
+    )
+    # A drifting theta is named the same way, and both when both drift.
+    w = find_steady_window(1 + 0.1 * rng.standard_normal(t.size), 40 + 0.05 * t)
+    assert not w.steady and w.steady_reason.startswith("the theta series is still drifting")
+    w = find_steady_window(1 + 0.01 * t, 40 + 0.05 * t)
+    assert not w.steady and "kinetic energy" in w.steady_reason and "; the theta series" in w.steady_reason
+    assert "\n" not in w.steady_reason
+
+
+def test_a_given_window_that_still_drifts_is_flagged():
+    t = np.arange(100.0)
+    flat = np.ones(100)
+    assert find_steady_window(flat, flat, start=20).steady
+    w = find_steady_window(1 + 0.01 * t, flat, start=20)
+    assert not w.steady
+    assert w.steady_reason.startswith("the kinetic energy series is still drifting within the given window of 80 frames")
+
+
+def test_a_window_too_short_for_its_correlation_time_is_flagged():
+    """An AR(1) series with tau = 19 frames: 60 frames hold fewer than 4 blocks of 3 tau."""
+    rng = np.random.default_rng(SEED)
+    x = _ar1(20060, 0.9, rng)[-60:]
+    w = find_steady_window(x, x, start=0)
+    assert w.n_blocks == MIN_BLOCKS
+    assert not w.steady
+    assert "the averaging window holds 60 frames, fewer than 4 blocks of 3 correlation times" in w.steady_reason
+    assert f"({w.autocorrelation_frames:.1f} frames each" in w.steady_reason
 
 
 def test_window_given_start_and_errors():
