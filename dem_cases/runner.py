@@ -11,9 +11,13 @@ process) in a run folder made by :func:`dem_cases.deck.render_deck`:
   LIGGGHTS error line on ``ERROR``, lost atoms or a kinetic-energy blow-up;
 - run again after a kill, it resumes from the newest complete restart file
   and ends at the same final step;
-- only when every step is done does it write ``diagnostics.json``, so a
-  folder holding that file holds a finished run, and running it again
-  does nothing.
+- only when every step is done does it write ``diagnostics.json``, with a
+  fingerprint of the deck it ran; run again, it does nothing only when that
+  file says every step ran (``steps_done == steps_total``) with every grain
+  kept, for this deck (:func:`finished_run`). Diagnostics short of the last
+  step, or unreadable, are set aside and the run resumes from its newest
+  restart; diagnostics of another deck, or of a run that lost grains, are
+  refused with one line that says why.
 
 Each attempt writes ``log.liggghts``; the log of an earlier, interrupted
 attempt is kept as ``log.liggghts.1``, ``.2`` and so on, and the diagnostics
@@ -21,6 +25,7 @@ read them all.
 """
 
 import ctypes
+import hashlib
 import json
 import math
 import os
@@ -34,6 +39,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from dem_cases import physics
+from dem_cases.deck import DECK_FILES
 from dem_cases.diagnostics import compute_diagnostics
 from dem_cases.errors import RenderError, RunError
 from dem_cases.logs import LogParser, ThermoRow, parse_log
@@ -67,6 +73,82 @@ def read_run_folder(rundir: str | Path) -> dict:
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise RenderError(f"{path}: not a drumflow scene.json ({exc})") from None
     return data
+
+
+def deck_fingerprint(rundir: str | Path) -> str:
+    """SHA-256 of the rendered deck: the deck files, ``scene.json`` and the meshes, in a fixed order.
+
+    The diagnostics record it, so that they can tell their own deck from another.
+    """
+    rundir = Path(rundir)
+    digest = hashlib.sha256()
+    names = [*DECK_FILES, *sorted(str(p.relative_to(rundir)) for p in rundir.glob("meshes/*.stl"))]
+    for name in names:
+        path = rundir / name
+        digest.update(name.encode() + b"\0")
+        digest.update(path.read_bytes() if path.is_file() else b"(missing)")
+        digest.update(b"\0")
+    return digest.hexdigest()
+
+
+def finished_run(rundir: Path, data: dict) -> tuple[dict | None, str | None]:
+    """Whether ``diagnostics.json`` in `rundir` holds a finished run of this deck.
+
+    A run is finished when its diagnostics say every step ran
+    (``steps_done == steps_total``, the deck's last step) and the grain count
+    stayed constant at the deck's particle count, and their deck fingerprint,
+    where they have one, is this deck's.
+
+    Parameters
+    ----------
+    rundir : Path
+        The run folder.
+    data : dict
+        Its ``scene.json``.
+
+    Returns
+    -------
+    diagnostics : dict or None
+        The diagnostics of a finished run; None otherwise.
+    why : str or None
+        Why diagnostics that are there do not count as finished (the run is
+        then resumed); None when the run is finished or there are none.
+
+    Raises
+    ------
+    RunError
+        If the diagnostics belong to another deck, or say grains were lost:
+        resuming would not mend either, so the user chooses (``--fresh``).
+    """
+    path = rundir / DIAGNOSTICS_NAME
+    if not path.exists():
+        return None, None
+    derived = data["derived"]
+    total, expected = derived["steps"]["total"], derived["particle_count"]
+    try:
+        diagnostics = json.loads(path.read_text())
+        done, planned = diagnostics["steps_done"], diagnostics["steps_total"]
+        atoms, constant = diagnostics["atoms"], diagnostics["atoms_constant"]
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
+        reason = exc.strerror if isinstance(exc, OSError) else f"no {exc}" if isinstance(exc, KeyError) else exc
+        return None, f"{path.name} is unreadable ({reason})"
+    fingerprint = diagnostics.get("deck_sha256")
+    other = None
+    if planned != total:
+        other = f"a deck of {planned} steps; this one has {total}"
+    elif fingerprint is not None and fingerprint != deck_fingerprint(rundir):
+        other = "another deck: its deck_sha256 is not this deck's"
+    if other is not None:
+        raise RunError(f"{path}: written for {other}; render the case again, or run with --fresh"
+                       " to start this deck from step 0")
+    if atoms != expected or constant is not True:
+        raise RunError(
+            f"{path}: that run lost grains ({atoms} of the {expected} inserted, atoms_constant {constant});"
+            " run with --fresh to start again from step 0"
+        )
+    if done != total:
+        return None, f"{path.name} says step {done} of {total} was the last"
+    return diagnostics, None
 
 
 def deck_timestep_si(rundir: Path) -> float:
@@ -331,7 +413,7 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
         in-run check then only warns).
     fresh : bool
         Start from step 0 even if the folder holds a finished or a
-        resumable run.
+        resumable run, or the diagnostics of another deck.
     progress_stream : file-like
         Where progress and LIGGGHTS warnings go.
 
@@ -344,7 +426,8 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
     ------
     RunError
         On a refused time step, a LIGGGHTS error, lost atoms, a kinetic-energy
-        blow-up, or a run that ended short of its last step.
+        blow-up, a run that ended short of its last step, or diagnostics of
+        another deck or of a run that lost grains (see :func:`finished_run`).
     """
     if nprocs < 1:
         raise RunError(f"--np {nprocs}: allowed: a positive number of processes")
@@ -353,9 +436,13 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
     derived = data["derived"]
     total = derived["steps"]["total"]
     diagnostics_path = rundir / DIAGNOSTICS_NAME
-    if diagnostics_path.exists() and not fresh:
-        progress_stream.write(f"{rundir.name}: already complete ({diagnostics_path})\n")
-        return json.loads(diagnostics_path.read_text())
+    if not fresh:
+        finished, unfinished = finished_run(rundir, data)
+        if finished is not None:
+            progress_stream.write(f"{rundir.name}: already complete ({diagnostics_path})\n")
+            return finished
+        if unfinished is not None:
+            progress_stream.write(f"{rundir.name}: not finished: {unfinished}; resuming\n")
     diagnostics_path.unlink(missing_ok=True)
     if not force:
         check_timestep(rundir, derived)
@@ -409,6 +496,7 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
     _prune_restarts(rundir)
     diagnostics = compute_diagnostics(data, rows, loops, resumed_from=starts[1:],
                                       wall_time_s=wall_time, nprocs=nprocs)
+    diagnostics["deck_sha256"] = deck_fingerprint(rundir)
     write_json(diagnostics_path, diagnostics)
     advice = fill_advice(diagnostics)
     if advice:

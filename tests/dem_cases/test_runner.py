@@ -1,4 +1,4 @@
-"""The runner's bookkeeping, without LIGGGHTS: logs, restarts, progress, time-step checks."""
+"""The runner's bookkeeping, without LIGGGHTS: logs, restarts, progress, time-step checks, when a run is done."""
 
 import io
 import json
@@ -7,16 +7,19 @@ import sys
 
 import pytest
 
+from dem_cases import runner
 from dem_cases.deck import render_deck
 from dem_cases.errors import RenderError, RunError
 from dem_cases.logs import LogParser
 from dem_cases.runner import (
     Progress,
     check_timestep,
+    deck_fingerprint,
     fill_advice,
     merged_rows,
     newest_complete_restart,
     read_run_folder,
+    run_case,
 )
 from dem_cases.spec import builtin_scene, load_scene
 
@@ -121,14 +124,113 @@ def test_run_folder_without_scene_json(tmp_path):
         read_run_folder(tmp_path)
 
 
-def test_finished_run_is_not_rerun(smoke_rundir):
-    from dem_cases.runner import run_case
+class _Ran(Exception):
+    """Raised instead of starting LIGGGHTS: the runner decided to run."""
 
-    diagnostics = {"steps_done": 1, "atoms": 1}
-    (smoke_rundir / "diagnostics.json").write_text(json.dumps(diagnostics))
+
+@pytest.fixture
+def no_liggghts(monkeypatch):
+    """Make an attempt to run LIGGGHTS raise _Ran, recording the deck it was given."""
+    decks = []
+
+    def attempt(rundir, deck, *args, **kwargs):
+        decks.append(deck)
+        raise _Ran
+
+    monkeypatch.setattr(runner, "_attempt", attempt)
+    return decks
+
+
+def _finished(rundir, **changes) -> dict:
+    derived = read_run_folder(rundir)["derived"]
+    diagnostics = {"steps_done": derived["steps"]["total"], "steps_total": derived["steps"]["total"],
+                   "atoms": derived["particle_count"], "atoms_constant": True,
+                   "deck_sha256": deck_fingerprint(rundir), "theta_deg": 35.0}
+    diagnostics.update(changes)
+    (rundir / "diagnostics.json").write_text(json.dumps(diagnostics))
+    return diagnostics
+
+
+def test_a_finished_run_is_not_rerun(smoke_rundir, no_liggghts):
+    diagnostics = _finished(smoke_rundir)
     stream = io.StringIO()
     assert run_case(smoke_rundir, progress_stream=stream) == diagnostics
-    assert "already complete" in stream.getvalue()
+    assert "already complete" in stream.getvalue() and no_liggghts == []
+
+
+def test_finished_diagnostics_without_a_fingerprint_still_count(smoke_rundir, no_liggghts):
+    diagnostics = _finished(smoke_rundir)
+    del diagnostics["deck_sha256"]
+    (smoke_rundir / "diagnostics.json").write_text(json.dumps(diagnostics))
+    assert run_case(smoke_rundir, progress_stream=io.StringIO()) == diagnostics
+
+
+@pytest.mark.parametrize(("text", "why"), [
+    ('{"steps_done": 1, "atoms": 1}', "diagnostics.json is unreadable (no 'steps_total')"),
+    ("{not json", "diagnostics.json is unreadable (Expecting property name"),
+    ("[]", "diagnostics.json is unreadable (list indices"),
+    (None, "diagnostics.json says step 450 of"),
+])
+def test_diagnostics_short_of_the_last_step_are_not_taken_on_trust(smoke_rundir, no_liggghts, text, why):
+    if text is None:
+        _finished(smoke_rundir, steps_done=450)
+    else:
+        (smoke_rundir / "diagnostics.json").write_text(text)
+    stream = io.StringIO()
+    with pytest.raises(_Ran):
+        run_case(smoke_rundir, progress_stream=stream)
+    assert f"not finished: {why}" in stream.getvalue() and "; resuming" in stream.getvalue()
+    assert no_liggghts == [["-in", "in.drum"]]  # no restart here: from step 0
+    assert not (smoke_rundir / "diagnostics.json").exists()
+
+
+def test_diagnostics_short_of_the_last_step_resume_from_the_newest_restart(smoke_rundir, no_liggghts):
+    total = read_run_folder(smoke_rundir)["derived"]["steps"]["total"]
+    _finished(smoke_rundir, steps_done=total // 2)
+    header = "Step Atoms KinEng bed_x bed_y wall_slip\n"
+    (smoke_rundir / "log.liggghts").write_text(header + "".join(f"{s} 10 1.0 0.1 -0.1 0.9\n" for s in (0, 100, 200)))
+    (smoke_rundir / "restart").mkdir()
+    (smoke_rundir / "restart" / "drum.200.restart").write_bytes(b"x")
+    with pytest.raises(_Ran):
+        run_case(smoke_rundir, progress_stream=io.StringIO())
+    assert no_liggghts == [["-in", "in.resume", "-var", "restart_file", "restart/drum.200.restart"]]
+
+
+@pytest.mark.parametrize(("changes", "message"), [
+    ({"steps_total": 900, "steps_done": 900}, r"written for a deck of 900 steps; this one has \d+; render the case again"),
+    ({"deck_sha256": "0" * 64}, r"written for another deck: its deck_sha256 is not this deck's"),
+    ({"atoms_constant": False}, r"that run lost grains \(\d+ of the \d+ inserted, atoms_constant False\)"),
+    ({"atoms": 7}, r"that run lost grains \(7 of the \d+ inserted"),
+])
+def test_diagnostics_of_another_deck_or_with_grains_lost_are_refused(smoke_rundir, no_liggghts, changes, message):
+    diagnostics = _finished(smoke_rundir, **changes)
+    with pytest.raises(RunError, match=message + ".*--fresh"):
+        run_case(smoke_rundir, progress_stream=io.StringIO())
+    assert json.loads((smoke_rundir / "diagnostics.json").read_text()) == diagnostics  # left as it was
+    assert no_liggghts == []
+
+
+def test_a_changed_deck_changes_the_fingerprint(smoke_rundir):
+    before = deck_fingerprint(smoke_rundir)
+    with open(smoke_rundir / "physics.lmp", "a") as handle:
+        handle.write("# edited\n")
+    assert deck_fingerprint(smoke_rundir) != before
+
+
+def test_cli_refuses_another_decks_diagnostics_in_one_line(smoke_rundir):
+    _finished(smoke_rundir, steps_total=900, steps_done=900)
+    result = subprocess.run([sys.executable, "-m", "dem_cases", "run", str(smoke_rundir)],
+                            capture_output=True, text=True, check=False)
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1 and "written for a deck of 900 steps" in result.stderr
+    assert not (smoke_rundir / "dumps").exists()
+
+
+def test_fresh_runs_over_another_decks_diagnostics(smoke_rundir, no_liggghts):
+    _finished(smoke_rundir, steps_total=900, steps_done=900)
+    with pytest.raises(_Ran):
+        run_case(smoke_rundir, fresh=True, progress_stream=io.StringIO())
+    assert not (smoke_rundir / "diagnostics.json").exists()
 
 
 def test_a_fill_within_tolerance_gets_no_advice():

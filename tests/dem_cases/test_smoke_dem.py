@@ -8,6 +8,7 @@ finished run. The failure tests each run LIGGGHTS for a few steps.
 import io
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -101,6 +102,26 @@ def test_diagnostics_series_cover_the_run(killed_and_resumed):
 def test_old_restarts_are_pruned(killed_and_resumed):
     rundir, *_ = killed_and_resumed
     assert len(restart_files(rundir)) <= runner.KEEP_RESTARTS
+
+
+def test_diagnostics_name_their_deck(killed_and_resumed):
+    rundir, _, diagnostics, *_ = killed_and_resumed
+    assert diagnostics["deck_sha256"] == runner.deck_fingerprint(rundir)
+
+
+def test_diagnostics_short_of_the_last_step_are_rebuilt_not_trusted(killed_and_resumed, tmp_path):
+    rundir, derived, diagnostics, *_ = killed_and_resumed
+    copy = tmp_path / "copy"
+    shutil.copytree(rundir, copy)
+    total = derived["steps"]["total"]
+    short = {**diagnostics, "steps_done": total // 2}
+    (copy / "diagnostics.json").write_text(json.dumps(short))
+    stream = io.StringIO()
+    rebuilt = run_case(copy, progress_stream=stream)
+    assert f"diagnostics.json says step {total // 2} of {total} was the last; resuming" in stream.getvalue()
+    assert rebuilt["steps_done"] == total and rebuilt["atoms_constant"]
+    assert rebuilt["theta_deg"] == pytest.approx(diagnostics["theta_deg"], abs=1e-9)
+    assert json.loads((copy / "diagnostics.json").read_text())["steps_done"] == total
 
 
 @pytest.fixture
