@@ -1,12 +1,15 @@
 """Rendered decks: golden files, and only the physics a scene asks for.
 
 To accept an intended change to the decks, regenerate the golden files with
-``DRUMFLOW_UPDATE_GOLDEN=1 pytest tests/dem_cases/test_deck.py`` and review
-their diff like code.
+``DRUMFLOW_UPDATE_GOLDEN=1 pytest tests/dem_cases/test_deck.py``: it writes
+the new golden files and fails, naming each one that changed, so that their
+diff is reviewed like code before it is committed. Run again without the
+variable to see the decks pass.
 """
 
 import json
 import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -42,19 +45,72 @@ def rendered(request, smoke_data, tmp_path):
     return request.param, tmp_path / request.param
 
 
-def test_decks_match_golden_files(rendered):
-    name, rundir = rendered
+UPDATE_GOLDEN = "DRUMFLOW_UPDATE_GOLDEN"
+
+
+def compare_with_golden(rundir: Path, golden_dir: Path, update: bool) -> list[str]:
+    """How the decks rendered in `rundir` differ from the golden files in `golden_dir`.
+
+    With `update`, a golden file that differs or is missing is written from the
+    rendered one, and one that is no longer rendered is removed; the
+    differences found are returned all the same, so the caller fails and the
+    new golden files are reviewed before they are committed.
+
+    Returns
+    -------
+    list of str
+        One line per file that differs, is missing, or is no longer rendered.
+    """
     files = list(DECK_FILES) + sorted(str(p.relative_to(rundir)) for p in rundir.glob("meshes/*.stl"))
+    problems = []
     for filename in files:
-        golden = GOLDEN / name / filename
+        golden = golden_dir / filename
         text = (rundir / filename).read_text()
-        if os.environ.get("DRUMFLOW_UPDATE_GOLDEN"):
+        if not golden.exists():
+            problems.append(f"{golden}: no golden file")
+        elif golden.read_text() != text:
+            problems.append(f"{golden}: differs from the rendered {filename}")
+        else:
+            continue
+        if update:
             golden.parent.mkdir(parents=True, exist_ok=True)
             golden.write_text(text)
-        assert golden.exists(), f"no golden file {golden}; regenerate with DRUMFLOW_UPDATE_GOLDEN=1"
-        assert text == golden.read_text(), f"{filename} of {name} differs from {golden}"
-    expected = {p.name for p in (GOLDEN / name).rglob("*") if p.is_file()}
-    assert expected == {Path(f).name for f in files}
+    rendered = {Path(f) for f in files}
+    for stale in sorted(p for p in golden_dir.rglob("*") if p.is_file()):
+        if stale.relative_to(golden_dir) not in rendered:
+            problems.append(f"{stale}: golden file no longer rendered")
+            if update:
+                stale.unlink()
+    return problems
+
+
+def test_decks_match_golden_files(rendered):
+    name, rundir = rendered
+    update = bool(os.environ.get(UPDATE_GOLDEN))
+    problems = compare_with_golden(rundir, GOLDEN / name, update)
+    if problems and update:
+        pytest.fail(f"rewrote the golden files of {name}; review their diff (git diff {GOLDEN}) and commit it, then"
+                    f" run again without {UPDATE_GOLDEN}:\n" + "\n".join(problems))
+    assert not problems, (f"the {name} decks differ from their golden files (to accept an intended change:"
+                          f" {UPDATE_GOLDEN}=1, then review the diff):\n" + "\n".join(problems))
+
+
+def test_updating_the_golden_files_writes_them_and_still_reports_the_change(smoke_data, tmp_path):
+    """The update path once overwrote the golden file and then compared it with itself, so it always passed."""
+    render_deck(parse_scene(smoke_data), tmp_path / "deck")
+    golden = tmp_path / "golden"
+    shutil.copytree(GOLDEN / "rotating", golden)
+    assert compare_with_golden(tmp_path / "deck", golden, update=False) == []
+    (golden / "in.drum").write_text("an outdated deck\n")
+    (golden / "physics.lmp").unlink()
+    (golden / "meshes" / "old.stl").write_text("solid old\n")
+    expected = [f"{golden / 'in.drum'}: differs from the rendered in.drum",
+                f"{golden / 'physics.lmp'}: no golden file",
+                f"{golden / 'meshes' / 'old.stl'}: golden file no longer rendered"]
+    assert compare_with_golden(tmp_path / "deck", golden, update=False) == expected
+    assert (golden / "in.drum").read_text() == "an outdated deck\n"  # only an update writes
+    assert compare_with_golden(tmp_path / "deck", golden, update=True) == expected
+    assert compare_with_golden(tmp_path / "deck", golden, update=False) == []
 
 
 def deck_text(rundir: Path) -> str:
