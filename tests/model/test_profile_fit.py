@@ -118,3 +118,34 @@ def test_a_zero_error_bar_below_the_surface_is_refused_with_its_line(tmp_path):
     table.to_csv(csv, index=False)
     with pytest.raises(ProfileFormatError, match=r"'velocity_rel_err' has 0\.0 on line 6"):
         fit_profile_file(csv)
+
+
+PAPER_CHECK = REPO / "benchmarks" / "results" / "paper_check"
+
+
+def _committed_parameters(record: dict) -> dict:
+    """(value, error) of gamma0, lam and R in a committed fit record: under ``fit`` (both layouts) or at its top."""
+    fit = record.get("fit") or record
+    return {name: (fit.get(name), fit.get(f"{name}_err")) for name in ("gamma0", "lam", "R")}
+
+
+def test_the_committed_paper_scale_profile_fits_as_it_did():
+    """Regression on real DEM output: the paper-scale check's profile (H = 75 d, 21931 grains, Omega = 0.004).
+
+    The committed fit.json was written by the fit path of its day (its old
+    layout); fitting the committed profiles.csv and sidecar again with its
+    wall margin and form must give gamma0, lam and R within the errors it
+    recorded.
+    """
+    committed = json.loads((PAPER_CHECK / "fit.json").read_text())
+    fit_block = committed.get("fit") or {}
+    form = committed.get("form", fit_block.get("form", "asymptotic"))
+    record = fit_profile_file(PAPER_CHECK / "profiles.csv", wall_margin=committed["wall_margin"], form=form,
+                              frame=committed.get("frame", "bed"))
+    assert record["status"] == committed["status"] == "fitted"
+    assert record["noise_floor_source"] == "sidecar"
+    assert record["noise_floor"] == pytest.approx(committed["noise_floor"], rel=1e-12)
+    for name, (value, error) in _committed_parameters(committed).items():
+        assert value is not None and error is not None and error > 0, f"{name}: not in the committed fit.json"
+        got = record["fit"][name]
+        assert abs(got - value) <= error, f"{name} = {got:.6g}, committed {value:.6g} +- {error:.2g}"
