@@ -19,6 +19,16 @@ Only the physics a scene asks for is written: no rolling-friction model
 unless ``friction.rolling`` is set, no end-wall fixes for periodic end
 walls, and dumps hold only the columns the post-processing reads.
 
+With ``output.contacts`` the run also dumps its contact lists over the
+averaging phase (:data:`CONTACT_DUMPS`, ``docs/stress.md``): every
+grain-grain contact through ``compute pair/gran/local`` and, with rotating
+end walls, every end-wall contact through ``compute wall/gran/local``.
+LIGGGHTS 3.8 accepts these computes only before the first ``run`` or
+straight after ``read_restart``, and refuses to unfix a wall that one
+watches, so the fresh deck then continues from its own restart file after
+the fill, exactly as a resumed run does. Without the option the decks are
+unchanged.
+
 Conventions of the decks: SI units; the drum axis is z through the origin;
 the drum spans 0 <= z <= W d; gravity is along -y; the drum turns
 counter-clockwise about +z at ``omega``; atom type 1 is the grains, 2 the
@@ -28,6 +38,7 @@ drum wall and 3 the end walls.
 import math
 import shutil
 import subprocess
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
@@ -49,6 +60,60 @@ BOX_MARGIN = 0.5
 """Gap (d) between the drum wall and the box, and beyond the end walls."""
 
 DUMP_PATTERN = {"text": "dumps/drum.*.lammpsdump", "binary": "dumps/drum.*.bin"}
+
+
+@dataclass(frozen=True)
+class ContactDump:
+    """One contact list the run dumps with ``output.contacts``.
+
+    Attributes
+    ----------
+    compute : str
+        The LIGGGHTS compute style.
+    keywords : tuple of str
+        Its output keywords, in the order LIGGGHTS writes them (fixed by
+        LIGGGHTS whatever the order asked).
+    columns : tuple of str
+        The names of the values each line holds, in file order (SI).
+    pattern : str
+        The files, relative to the run folder; ``*`` is the step, padded to
+        10 digits. Their suffix is not one the atom-dump readers take.
+    """
+
+    compute: str
+    keywords: tuple[str, ...]
+    columns: tuple[str, ...]
+    pattern: str
+
+    def to_dict(self) -> dict:
+        """Plain data for ``scene.json``."""
+        return {"compute": self.compute, "keywords": list(self.keywords), "columns": list(self.columns),
+                "pattern": self.pattern}
+
+
+CONTACT_DUMPS = {
+    "pair": ContactDump(
+        compute="pair/gran/local",
+        keywords=("pos", "id", "force", "contactPoint"),
+        columns=("x1", "y1", "z1", "x2", "y2", "z2", "id1", "id2", "periodic", "fx", "fy", "fz",
+                 "contact_x", "contact_y", "contact_z"),
+        pattern="dumps/pair_contacts.*.local",
+    ),
+    "wall": ContactDump(
+        compute="wall/gran/local",
+        keywords=("pos", "id", "force"),
+        columns=("contact_x", "contact_y", "contact_z", "x", "y", "z", "mesh", "triangle", "id", "fx", "fy", "fz"),
+        pattern="dumps/wall_contacts.*.local",
+    ),
+}
+"""The contact lists of ``output.contacts`` (measured on LIGGGHTS 3.8, ``docs/stress.md``).
+
+``pair``: the positions of grains 1 and 2, their ids and a flag that is 1
+across a periodic boundary, the contact force on grain 1 (from grain 2)
+and the contact point. ``wall``: the contact point on the wall, the
+grain's position, the mesh (0 for ``end_lo``, 1 for ``end_hi``), triangle
+and grain ids, and the force of the wall on the grain.
+"""
 
 
 @lru_cache(maxsize=1)
@@ -279,10 +344,54 @@ def _fresh_deck(scene: Scene, schedule: Schedule, geometry: _Geometry) -> str:
         *_unfix_drum_wall(scene),
         f"write_restart restart/drum.{schedule.fill}.restart",
         "",
+        *(_continue_from_own_restart(scene, schedule, geometry) if scene.writes_contacts else []),
         "include rotate.lmp",
         "",
     ]
     return "\n".join(lines)
+
+
+def _continue_from_own_restart(scene: Scene, schedule: Schedule, geometry: _Geometry) -> list[str]:
+    return [
+        "# Contact lists: LIGGGHTS defines compute pair/gran/local and wall/gran/local only",
+        "# before the first run or straight after read_restart, so go on from the restart",
+        "clear",
+        *_header(geometry, _processors(scene)),
+        f"read_restart restart/drum.{schedule.fill}.restart",
+        *_neighbor(geometry),
+        "include physics.lmp",
+        "",
+    ]
+
+
+def _contact_computes(scene: Scene) -> list[str]:
+    lines = ["# Contact lists (output.contacts): the computes, before the first run"]
+    for kind in _contact_kinds(scene):
+        dump = CONTACT_DUMPS[kind]
+        lines.append(f"compute {kind}_contacts all {dump.compute} {' '.join(dump.keywords)}")
+    return lines
+
+
+def _contact_dumps(scene: Scene, schedule: Schedule) -> list[str]:
+    start = schedule.fill + schedule.transient
+    lines = [
+        "# ... and their dumps over the averaging phase, from the first averaging step",
+        "variable rotate_step equal step",
+        f'if "${{rotate_step}} < {start}" then "run {start} upto"',
+    ]
+    for kind in _contact_kinds(scene):
+        dump = CONTACT_DUMPS[kind]
+        values = " ".join(f"c_{kind}_contacts[{k}]" for k in range(1, len(dump.columns) + 1))
+        lines += [
+            f"dump {kind}_contact_dump all local {schedule.dump_every} {dump.pattern} {values}",
+            f"dump_modify {kind}_contact_dump pad 10",
+        ]
+    return lines
+
+
+def _contact_kinds(scene: Scene) -> tuple[str, ...]:
+    """The contact lists a scene's run can dump: walls only when they are meshes (rotating end walls)."""
+    return ("pair", "wall") if scene.drum.end_walls == "rotating" else ("pair",)
 
 
 def _resume_deck(scene: Scene, geometry: _Geometry) -> str:
@@ -299,13 +408,16 @@ def _resume_deck(scene: Scene, geometry: _Geometry) -> str:
 
 
 def _rotate(scene: Scene, schedule: Schedule, geometry: _Geometry, dump_format: str) -> str:
+    contacts = scene.writes_contacts
     lines = [
         "# drumflow: phases 2 and 3, the drum turns; dumps from the first turning step",
         *_drum_wall(scene, geometry, turning=True),
+        *(_contact_computes(scene) if contacts else []),
         f"dump frames all custom {schedule.dump_every} {DUMP_PATTERN[dump_format]} "
         + " ".join(DUMP_COLUMNS),
         "dump_modify frames sort id pad 10",
         f"restart {schedule.restart_every} restart/drum.*.restart",
+        *(_contact_dumps(scene, schedule) if contacts else []),
         f"run {schedule.total} upto",
         "",
     ]
@@ -329,12 +441,16 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
     Returns
     -------
     dict
-        Written as ``scene.json["derived"]``; its keys are documented in ``docs/dem.md``.
+        Written as ``scene.json["derived"]``; its keys are documented in
+        ``docs/dem.md``. With ``output.contacts`` it also holds
+        ``contact_dumps``: ``start_step``, ``every_steps`` and, per list
+        (``pair``, and ``wall`` with rotating end walls),
+        :meth:`ContactDump.to_dict` (``docs/stress.md``).
     """
     d = scene.grains.diameter_m
     times = scene.contact_times
     geometry = _Geometry(scene)
-    return {
+    derived = {
         "gravity_si": physics.GRAVITY_SI,
         "grain_diameter_si": d,
         "time_unit_si": physics.time_unit_si(d),
@@ -375,6 +491,13 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         "liggghts_version": liggghts_version(),
         "drumflow_version": drumflow_base.__version__,
     }
+    if scene.writes_contacts:
+        derived["contact_dumps"] = {
+            "start_step": schedule.fill + schedule.transient,
+            "every_steps": schedule.dump_every,
+            **{kind: CONTACT_DUMPS[kind].to_dict() for kind in _contact_kinds(scene)},
+        }
+    return derived
 
 
 RUN_STATE = ("dumps", "restart", "diagnostics.json", "log.liggghts*")

@@ -11,6 +11,13 @@ A scene file is YAML with five groups and a seed::
                packing_fraction (optional)
     phases:    fill, transient, average
     seed:      integer
+    output:    contacts (optional; default false)
+
+``output`` is optional and holds what the run writes beyond the per-atom
+dumps: ``contacts: true`` adds the grain-grain and end-wall contact lists
+over the averaging phase (see ``docs/stress.md``). A scene without it, or
+with ``contacts: false``, renders exactly the deck it rendered before the
+group existed, and its ``scene.json`` omits the group.
 
 Every field carries its unit in its name (``_m``, ``_kg_m3``, ``_pa``) or is
 dimensionless by the project's convention: lengths in grain diameters d,
@@ -117,6 +124,16 @@ class Phases(_Strict):
     average: Duration
 
 
+class Output(_Strict):
+    """What the run writes beyond the per-atom dumps."""
+
+    contacts: bool = Field(
+        default=False,
+        description="dump every grain-grain contact (compute pair/gran/local) and, with rotating end walls,"
+        " every end-wall contact (compute wall/gran/local) over the averaging phase",
+    )
+
+
 class Scene(_Strict):
     """One validated rotating-drum case.
 
@@ -133,6 +150,12 @@ class Scene(_Strict):
     numerics: Numerics
     phases: Phases
     seed: int = Field(ge=0, lt=2**31)
+    output: Output | None = None
+
+    @property
+    def writes_contacts(self) -> bool:
+        """Whether the run dumps its contact lists (``output.contacts``)."""
+        return self.output is not None and self.output.contacts
 
     @model_validator(mode="after")
     def _end_wall_friction(self) -> "Scene":
@@ -200,8 +223,16 @@ class Scene(_Strict):
         return self
 
     def to_dict(self) -> dict[str, Any]:
-        """The resolved scene as plain data, with defaults filled in."""
-        return self.model_dump(mode="json")
+        """The resolved scene as plain data, with defaults filled in.
+
+        The optional ``output`` group is left out when the scene does not
+        give it, so that scenes written before it existed keep their
+        ``scene.json`` byte for byte.
+        """
+        data = self.model_dump(mode="json")
+        if self.output is None:
+            data.pop("output")
+        return data
 
 
 def _reject_duplicate_keys(loader: yaml.SafeLoader, node: yaml.MappingNode, deep: bool = False) -> dict:

@@ -208,3 +208,40 @@ def test_staging_copies_once_and_keeps_a_resumable_run(smoke_data, tmp_path):
     stage_run_folder(source, target)  # a new deck: the old run goes
     assert not (target / "restart").exists()
     assert "shear x 1.143" in (target / "rotate.lmp").read_text()
+
+
+def test_contacts_off_renders_the_same_deck_and_scene_json(smoke_data, tmp_path):
+    render_deck(parse_scene(smoke_data), tmp_path / "absent")
+    smoke_data["output"] = {"contacts": False}
+    render_deck(parse_scene(smoke_data), tmp_path / "off")
+    for name in DECK_FILES:
+        if name != "scene.json":
+            assert (tmp_path / "off" / name).read_text() == (tmp_path / "absent" / name).read_text()
+    assert "output" not in json.loads((tmp_path / "absent" / "scene.json").read_text())["scene"]
+    assert "contact_dumps" not in json.loads((tmp_path / "off" / "scene.json").read_text())["derived"]
+
+
+@pytest.mark.parametrize("walls", ["rotating", "frictionless"])
+def test_contacts_on_dumps_the_contact_lists_over_the_averaging_phase(smoke_data, tmp_path, walls):
+    from dem_cases.deck import CONTACT_DUMPS
+
+    smoke_data = variant(smoke_data, walls)
+    smoke_data["output"] = {"contacts": True}
+    render_deck(parse_scene(smoke_data), tmp_path)
+    derived = json.loads((tmp_path / "scene.json").read_text())["derived"]
+    steps = derived["steps"]
+    kinds = ["pair", "wall"] if walls == "rotating" else ["pair"]  # wall/gran/local needs mesh walls
+    assert sorted(k for k in derived["contact_dumps"] if k in CONTACT_DUMPS) == sorted(kinds)
+    assert derived["contact_dumps"]["start_step"] == steps["fill"] + steps["transient"]
+    rotate = (tmp_path / "rotate.lmp").read_text().splitlines()
+    computes = [i for i, line in enumerate(rotate) if line.startswith("compute ")]
+    dumps = [line.split() for line in rotate if line.startswith("dump ") and " local " in line]
+    first_run = next(i for i, line in enumerate(rotate) if " then \"run " in line)
+    assert len(computes) == len(kinds) and max(computes) < first_run  # computes before any run
+    assert f'then "run {derived["contact_dumps"]["start_step"]} upto"' in rotate[first_run]
+    for kind, dump in zip(kinds, dumps, strict=True):
+        assert dump[4] == str(derived["dump_every_steps"]) and dump[5] == CONTACT_DUMPS[kind].pattern
+        assert len(dump[6:]) == len(CONTACT_DUMPS[kind].columns)
+    fresh = (tmp_path / "in.drum").read_text()
+    assert fresh.index("write_restart") < fresh.index("\nclear\n") < fresh.index("\nread_restart ") < fresh.index(
+        "include rotate.lmp")
