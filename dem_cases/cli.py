@@ -12,13 +12,14 @@ run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR]
 """
 
 import argparse
+import contextlib
 import json
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
 from dem_cases.deck import DUMP_PATTERN, render_deck, stage_run_folder
-from dem_cases.runner import run_case
+from dem_cases.runner import run_case, run_lock
 from dem_cases.schedule import plan_schedule
 from dem_cases.spec import load_scene
 from drumflow_base.cli import ArgumentParser, run_cli
@@ -79,9 +80,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         path = render_deck(scene, args.output, dump_format=args.dump_format)
         print(f"rendered {args.scene} into {args.output} ({path.name})")
     elif args.command == "run":
-        if args.workdir is not None:
-            args.rundir = stage_run_folder(args.rundir, args.workdir)
-        diagnostics = run_case(args.rundir, nprocs=args.np, force=args.force, fresh=args.fresh)
+        # Lock the folder to run in before staging into it: staging clears another deck's run state.
+        staging = run_lock(args.workdir, create=True) if args.workdir is not None else contextlib.nullcontext()
+        with staging:
+            if args.workdir is not None:
+                args.rundir = stage_run_folder(args.rundir, args.workdir)
+            diagnostics = run_case(args.rundir, nprocs=args.np, force=args.force, fresh=args.fresh)
         print(
             f"{args.rundir}: {diagnostics['steps_done']} steps, {diagnostics['atoms']} grains,"
             f" wall slip {diagnostics['wall_slip_ratio']:.3f}, fill {diagnostics['fill_fraction']:.3f}"

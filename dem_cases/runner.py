@@ -19,12 +19,20 @@ process) in a run folder made by :func:`dem_cases.deck.render_deck`:
   restart; diagnostics of another deck, or of a run that lost grains, are
   refused with one line that says why.
 
+A run holds ``run.lock`` in its folder (:func:`run_lock`, ``fcntl.flock``)
+while it runs, so a second run of the same folder is refused in one line;
+the kernel drops the lock when the process dies, even by SIGKILL, so a
+killed run never leaves a stale lock behind.
+
 Each attempt writes ``log.liggghts``; the log of an earlier, interrupted
 attempt is kept as ``log.liggghts.1``, ``.2`` and so on, and the diagnostics
 read them all.
 """
 
+import contextlib
 import ctypes
+import errno
+import fcntl
 import hashlib
 import json
 import math
@@ -47,6 +55,7 @@ from drumflow_base.io import write_json
 
 LOG_NAME = "log.liggghts"
 DIAGNOSTICS_NAME = "diagnostics.json"
+LOCK_NAME = "run.lock"
 KEEP_RESTARTS = 2
 """Restart files kept: the newest complete one and the one before it."""
 
@@ -73,6 +82,66 @@ def read_run_folder(rundir: str | Path) -> dict:
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise RenderError(f"{path}: not a drumflow scene.json ({exc})") from None
     return data
+
+
+_HELD_LOCKS: set[Path] = set()
+"""Run folders whose lock this process holds (the CLI locks before staging, then run_case again)."""
+
+
+@contextlib.contextmanager
+def run_lock(rundir: str | Path, *, create: bool = False):
+    """Hold ``run.lock`` in `rundir` for the duration of the block: one run per folder at a time.
+
+    The lock is ``fcntl.flock`` on the file, exclusive and non-blocking;
+    the kernel releases it when the holder exits, however it dies. The
+    holder writes its process id into the file, for the refusal message.
+    Held already by this process, the block just runs.
+
+    Parameters
+    ----------
+    rundir : path-like
+        The run folder.
+    create : bool
+        Create the folder if it is missing (a ``--workdir`` to stage into).
+
+    Raises
+    ------
+    RunError
+        If another process holds the lock, naming its process id, or the
+        lock file cannot be opened.
+    """
+    rundir = Path(rundir)
+    key = rundir.resolve()
+    if key in _HELD_LOCKS:
+        yield
+        return
+    path = rundir / LOCK_NAME
+    try:
+        if create:
+            rundir.mkdir(parents=True, exist_ok=True)
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        raise RunError(f"{path}: cannot open the run lock ({exc.strerror})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError as exc:
+            if exc.errno not in (errno.EWOULDBLOCK, errno.EAGAIN):
+                raise RunError(f"{path}: cannot take the run lock ({exc.strerror})") from None
+            holder = os.pread(fd, 64, 0).decode(errors="replace").strip()
+            who = f"process {holder}" if holder.isdigit() else "another process"
+            raise RunError(f"{rundir}: already running ({who} holds {LOCK_NAME}); wait for it to end,"
+                           " or stop it, before running this folder again") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        _HELD_LOCKS.add(key)
+        try:
+            yield
+        finally:
+            _HELD_LOCKS.discard(key)
+            os.ftruncate(fd, 0)
+    finally:
+        os.close(fd)  # closing the only descriptor releases the flock
 
 
 def deck_fingerprint(rundir: str | Path) -> str:
@@ -426,13 +495,20 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
     ------
     RunError
         On a refused time step, a LIGGGHTS error, lost atoms, a kinetic-energy
-        blow-up, a run that ended short of its last step, or diagnostics of
-        another deck or of a run that lost grains (see :func:`finished_run`).
+        blow-up, a run that ended short of its last step, diagnostics of
+        another deck or of a run that lost grains (see :func:`finished_run`),
+        or a folder that another process is running (see :func:`run_lock`).
     """
     if nprocs < 1:
         raise RunError(f"--np {nprocs}: allowed: a positive number of processes")
     rundir = Path(rundir)
     data = read_run_folder(rundir)
+    with run_lock(rundir):
+        return _run_locked(rundir, data, nprocs=nprocs, force=force, fresh=fresh, progress_stream=progress_stream)
+
+
+def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bool, progress_stream) -> dict:
+    """The body of :func:`run_case`, under the run folder's lock."""
     derived = data["derived"]
     total = derived["steps"]["total"]
     diagnostics_path = rundir / DIAGNOSTICS_NAME

@@ -1,7 +1,10 @@
-"""The runner's bookkeeping, without LIGGGHTS: logs, restarts, progress, time-step checks, when a run is done."""
+"""The runner's bookkeeping, without LIGGGHTS: logs, restarts, progress, time-step checks, when a run is done, one run at a time."""
 
+import fcntl
 import io
 import json
+import os
+import signal
 import subprocess
 import sys
 
@@ -20,6 +23,7 @@ from dem_cases.runner import (
     newest_complete_restart,
     read_run_folder,
     run_case,
+    run_lock,
 )
 from dem_cases.spec import builtin_scene, load_scene
 
@@ -231,6 +235,66 @@ def test_fresh_runs_over_another_decks_diagnostics(smoke_rundir, no_liggghts):
     with pytest.raises(_Ran):
         run_case(smoke_rundir, fresh=True, progress_stream=io.StringIO())
     assert not (smoke_rundir / "diagnostics.json").exists()
+
+
+@pytest.fixture
+def held_lock():
+    """Take a run folder's lock from this process, as a running ``dem_cases run`` holds it."""
+    fds = []
+
+    def hold(rundir, pid="4242"):
+        fd = os.open(rundir / "run.lock", os.O_RDWR | os.O_CREAT, 0o644)
+        fds.append(fd)
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        os.pwrite(fd, f"{pid}\n".encode(), 0)
+
+    yield hold
+    for fd in fds:
+        os.close(fd)
+
+
+def test_a_second_run_of_a_running_folder_is_refused_in_one_line(smoke_rundir, held_lock):
+    held_lock(smoke_rundir)
+    result = subprocess.run([sys.executable, "-m", "dem_cases", "run", str(smoke_rundir)],
+                            capture_output=True, text=True, check=False)
+    assert result.returncode == 2
+    assert result.stderr == (f"error: {smoke_rundir}: already running (process 4242 holds run.lock);"
+                             " wait for it to end, or stop it, before running this folder again\n")
+    assert not (smoke_rundir / "dumps").exists() and not (smoke_rundir / "log.liggghts").exists()
+
+
+def test_a_running_workdir_is_not_staged_over(smoke_rundir, tmp_path, held_lock):
+    workdir = tmp_path / "work"
+    workdir.mkdir()
+    held_lock(workdir)
+    result = subprocess.run([sys.executable, "-m", "dem_cases", "run", str(smoke_rundir), "--workdir", str(workdir)],
+                            capture_output=True, text=True, check=False)
+    assert result.returncode == 2 and result.stderr.count("\n") == 1 and "already running" in result.stderr
+    assert sorted(p.name for p in workdir.iterdir()) == ["run.lock"]
+
+
+def test_the_lock_dies_with_its_holder_even_by_sigkill(smoke_rundir):
+    code = ("import sys, time; from dem_cases.runner import run_lock\n"
+            "with run_lock(sys.argv[1]):\n    print('locked', flush=True); time.sleep(60)\n")
+    holder = subprocess.Popen([sys.executable, "-c", code, str(smoke_rundir)], stdout=subprocess.PIPE, text=True)
+    try:
+        assert holder.stdout.readline() == "locked\n"
+        with pytest.raises(RunError, match=rf"already running \(process {holder.pid} holds run.lock\)"), \
+                run_lock(smoke_rundir):
+            pass
+    finally:
+        holder.send_signal(signal.SIGKILL)
+        holder.wait()
+        holder.stdout.close()
+    with run_lock(smoke_rundir):  # no stale lock
+        assert (smoke_rundir / "run.lock").read_text() == f"{os.getpid()}\n"
+
+
+def test_the_lock_is_taken_once_per_process(smoke_rundir):
+    with run_lock(smoke_rundir), run_lock(smoke_rundir):
+        pass
+    with run_lock(smoke_rundir):
+        pass
 
 
 def test_a_fill_within_tolerance_gets_no_advice():

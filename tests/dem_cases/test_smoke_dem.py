@@ -1,7 +1,8 @@
 """Real LIGGGHTS runs of the smoke drum: physics checks, kill and resume, loud failures.
 
-The module renders ``smoke.yaml``, starts a run, kills it halfway with
-SIGKILL, and resumes it on two MPI processes; the tests then check the
+The module renders ``smoke.yaml``, starts a run, tries a second run of the
+same folder while it runs, kills the first halfway with SIGKILL, and resumes
+it on two MPI processes; the tests then check the
 finished run. The failure tests each run LIGGGHTS for a few steps.
 """
 
@@ -44,9 +45,13 @@ def killed_and_resumed(tmp_path_factory):
     process = subprocess.Popen([sys.executable, "-m", "dem_cases", "run", str(rundir)],
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     deadline = time.monotonic() + 120
+    second = None
     try:
         while _logged_step(rundir) < total // 2 or not [s for s, _ in restart_files(rundir) if s > fill]:
             assert process.poll() is None, "the run ended before it could be killed"
+            if second is None and _logged_step(rundir) > 0:  # LIGGGHTS is running: a second run must be refused
+                second = subprocess.run([sys.executable, "-m", "dem_cases", "run", str(rundir)],
+                                        capture_output=True, text=True, timeout=60, check=False)
             assert time.monotonic() < deadline, "the run did not reach half way in 120 s"
             time.sleep(0.1)
     finally:
@@ -55,12 +60,12 @@ def killed_and_resumed(tmp_path_factory):
     killed_at = _logged_step(rundir)
     assert not (rundir / "diagnostics.json").exists()
     stream = io.StringIO()
-    diagnostics = run_case(rundir, nprocs=2, progress_stream=stream)
-    return rundir, derived, diagnostics, killed_at, stream.getvalue()
+    diagnostics = run_case(rundir, nprocs=2, progress_stream=stream)  # the kernel dropped the killed run's lock
+    return rundir, derived, diagnostics, killed_at, stream.getvalue(), second
 
 
 def test_resumed_run_finishes_every_step(killed_and_resumed):
-    rundir, derived, diagnostics, killed_at, output = killed_and_resumed
+    rundir, derived, diagnostics, killed_at, output, _ = killed_and_resumed
     total = derived["steps"]["total"]
     assert diagnostics["steps_done"] == total == diagnostics["steps_total"]
     [resumed] = diagnostics["resumed_from"]
@@ -102,6 +107,14 @@ def test_diagnostics_series_cover_the_run(killed_and_resumed):
 def test_old_restarts_are_pruned(killed_and_resumed):
     rundir, *_ = killed_and_resumed
     assert len(restart_files(rundir)) <= runner.KEEP_RESTARTS
+
+
+def test_a_second_run_while_the_first_runs_is_refused_in_one_line(killed_and_resumed):
+    rundir, *_, second = killed_and_resumed
+    assert second is not None, "the run was killed before a second one could be tried"
+    assert second.returncode == 2
+    assert second.stderr.count("\n") == 1 and f"{rundir}: already running (process " in second.stderr
+    assert second.stdout == ""
 
 
 def test_diagnostics_name_their_deck(killed_and_resumed):
