@@ -107,3 +107,28 @@ properties:
         description: depth (d) above the deepest bin left out of the fits (grains slip on the wall)
         type: number
         minimum: 0
+
+  verdicts:
+    description: >
+      the named tolerances of the verdicts and the thresholds of their
+      preconditions (drumflow.campaign.verdicts.Settings; docs/verdicts.md gives
+      the reasons); every name is optional and keeps its default
+    type: object
+    additionalProperties: false
+    properties:
+      creep_curvature: {type: number, exclusiveMinimum: 0, default: 0.3, description: "Relative change of the creep's decay rate across the decades fitted."}
+      creep_length: {type: number, exclusiveMinimum: 0, default: 0.15, description: "Relative deviation of the creep decay length from lambda/2."}
+      layer_curvature: {type: number, exclusiveMinimum: 0, default: 0.2, description: "Relative change of the layer's shear rate across the layer."}
+      gamma0_change: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Relative change of gamma0 over the range of R, theta or restitution the campaign spans."}
+      eq14_exponent: {type: number, exclusiveMinimum: 0, default: 0.25, description: "Deviation of alpha in theta = Phi_M + p Omega^alpha from 1."}
+      eq17_omega_exponent: {type: number, exclusiveMinimum: 0, default: 0.15, description: "Deviation of the exponent of Omega in R from 1/2."}
+      eq17_H_exponent: {type: number, exclusiveMinimum: 0, default: 0.2, description: "Deviation of the exponent of H in R from 1."}
+      eq17_prefactor: {type: number, exclusiveMinimum: 0, default: 0.25, description: "Relative deviation of R / (H Omega^(1/2)) from (4 / (3 gamma0))^(1/2)."}
+      nu_transition: {type: number, exclusiveMinimum: 0, default: 0.5, description: "Relative deviation of the volume fraction's transition length from lambda."}
+      nu_bed: {type: number, exclusiveMinimum: 0, default: 0.04, description: "Deviation of the bed's volume fraction from nu_c* = 0.64."}
+      temperature_log_span: {type: number, exclusiveMinimum: 0, default: 0.693147, description: "|ln(T_top / T_bottom)| across the flowing layer: a factor 2."}
+      surface_shear_delta_aic: {type: number, exclusiveMinimum: 0, default: 4, description: "Summed Delta AIC (in units of the better fit's reduced chi^2) that prefers one form."}
+      froude_rolling_max: {type: number, exclusiveMinimum: 0, default: 0.01, description: "Omega^2 H below which a drum rolls (Mellmann 2001: rolling up to about 1e-2)."}
+      froude_cascading_max: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Omega^2 H above which it cataracts, and the model no longer applies."}
+      H_over_R_min: {type: number, exclusiveMinimum: 0, default: 3, description: "H >> R, as Eq. 17 assumes."}
+      R_over_lambda_min: {type: number, exclusiveMinimum: 0, default: 1, description: "R >> lambda, as Eq. 11 assumes."}

@@ -13,10 +13,11 @@ from drumflow.campaign.cases import Case, apply_overrides, case_scene, expand_ca
 from drumflow.campaign.cost import cost_table
 from drumflow.campaign.errors import CampaignError
 from drumflow.campaign.fits import fit_across_cases, load_case_fits
-from drumflow.campaign.verdicts import judge_claims
+from drumflow.campaign.verdicts import CLAIMS, judge_claims
 
 __all__ = [
     "Case",
+    "CLAIMS",
     "CampaignError",
     "apply_overrides",
     "case_scene",

@@ -85,27 +85,37 @@ def plot_thickness(campaign_json, output) -> None:
     save_figure(fig, output)
 
 
-VERDICT_COLOURS = {"supported": "#d7f0d7", "partly supported": "#fbeec6", "not supported": "#f6d0d0",
-                   "not tested": "#e8e8e8"}
+VERDICT_COLOURS = {"holds": "#d7f0d7", "inconclusive": "#fbeec6", "fails": "#f6d0d0", "not tested": "#e8e8e8"}
+"""The background of each verdict in the table."""
 
 
 def verdict_table(campaign_json, output) -> None:
-    """The model's claims, each with the campaign's verdict and the numbers behind it."""
+    """The model's claims, each with its verdict, the measured deviation and its interval, and the numbers behind it.
+
+    The same rows as ``verdicts.csv`` (python -m drumflow judge).
+    """
     data = read_json(campaign_json)
     rows = []
     for item in data["verdicts"]:
         colour = VERDICT_COLOURS.get(item["verdict"], "#ffffff")
-        rows.append([html.escape(item["claim"]),
+        measured = format_number(item.get("measured"), 3)
+        if item.get("uncertainty") is not None:
+            measured += f" &plusmn; {item['uncertainty']:.2g}"
+        rows.append([f"<code>{html.escape(item['claim_id'])}</code><br>{html.escape(item['claim'])}",
                      f'<span style="background:{colour};padding:2px 6px">{html.escape(item["verdict"])}</span>',
-                     html.escape(item["evidence"])])
-    body = html_table(rows, ["claim of the model", "verdict", "evidence from this campaign"],
-                  caption="Does the DEM back the model?")
-    body += ("<p>Thresholds (drumflow.campaign): the creep counts as exponential over at least 2 decades with "
-             "r&sup2; &ge; 0.98, the flowing layer as linear with r&sup2; &ge; 0.99; a dependence of the slope on "
-             "R, &theta; or the restitution counts when its fitted trend exceeds 3 standard errors; Eq. 14 holds "
-             "when a straight line fits &theta;(&Omega;) with &chi;&sup2;/dof &le; 4, and Eq. 17 when the fitted "
-             "R = c H &Omega;<sup>1/2</sup> has c within 20% of (4 / 3&gamma;&#775;<sub>0</sub>)<sup>1/2</sup>. "
-             "&ldquo;Not tested&rdquo; means the campaign does not vary what the claim is about.</p>")
+                     measured, format_number(item.get("prediction"), 3), format_number(item.get("tolerance"), 3),
+                     html.escape(item.get("criterion") or ""), html.escape(item.get("decide_with") or ""),
+                     f'<div style="text-align:left;max-width:40em">{html.escape(item["evidence"])}</div>'])
+    body = html_table(rows, ["claim", "verdict", "measured (&plusmn; 95%)", "prediction", "tolerance", "criterion",
+                             "what would decide it", "evidence from this campaign"],
+                      caption="Does the DEM back the model?")
+    body += ("<p>A claim <b>holds</b> when the 95% interval of the measured quantity lies within the tolerance "
+             "of the prediction, <b>fails</b> when it lies outside, and is <b>inconclusive</b> when it straddles "
+             "the boundary; <b>not tested</b> means the campaign does not vary what the claim is about. Errors come "
+             "from the data (block averages, seeds), widened by the Birge ratio, with the spread over the fit "
+             "windows added; the chi&sup2; p-values of the predictions are given with their real degrees of "
+             "freedom. Cases that miss a precondition a claim needs are left out of it, with the reason. The "
+             "tolerances are the config's <code>verdicts:</code> block (docs/verdicts.md).</p>")
     write_page(output, "Verdicts", body)
 
 
@@ -140,10 +150,11 @@ def parameter_table(campaign_json, output) -> None:
             format_pm(c.get("gamma0"), c.get("gamma0_err")), format_pm(c.get("slope"), c.get("slope_err")),
             format_pm(c.get("lam"), c.get("lam_err")), format_pm(c.get("R"), c.get("R_err")),
             format_pm(c.get("R_shared"), c.get("R_shared_err")), format_number(c.get("R_eq17_shared"), 3), format_number(c.get("chi2_red"), 3),
-            html.escape(c["status"]),
+            html.escape(c["status"]), html.escape(str(c.get("form_used", ""))), _steady(c), _preconditions(c),
         ])
     header = ["case", "&Omega;", "H", "e", "&theta; (deg)", "&gamma;&#775;<sub>0</sub>", "layer slope", "&lambda;",
-              "R (own fit)", "R (shared fit)", "R (Eq. 17)", "&chi;&sup2;/dof", "own fit"]
+              "R (own fit)", "R (shared fit)", "R (Eq. 17)", "&chi;&sup2;/dof", "own fit", "form used", "steady",
+              "preconditions"]
     body += "<br>" + html_table(case_rows, header, caption="Cases")
     body += ("<p>Own fit: Eq. 11 fitted to the case's bed-frame velocity alone. Layer slope: the straight-line fit "
              "of the flowing layer (the linear regime), which the verdicts on &gamma;&#775;<sub>0</sub> use; e: the "
@@ -152,6 +163,20 @@ def parameter_table(campaign_json, output) -> None:
              "H (4&Omega; / 3&gamma;&#775;<sub>0</sub>)<sup>1/2</sup> with the shared &gamma;&#775;<sub>0</sub>. "
              "Errors are one standard error, widened by the Birge ratio.</p>")
     write_page(output, "Campaign parameters", body)
+
+
+def _steady(case: dict) -> str:
+    """The case's steadiness as the sidecar records it."""
+    steady = case.get("steady")
+    if steady is None:
+        return "not recorded"
+    return "yes" if steady else f"<b>no</b>: {html.escape(str(case.get('steady_reason') or ''))}"
+
+
+def _preconditions(case: dict) -> str:
+    """The preconditions a case misses, or that it meets them all."""
+    missed = [f"{name}: {p['reason']}" for name, p in (case.get("preconditions") or {}).items() if not p["ok"]]
+    return html.escape("; ".join(missed)) if missed else "all met"
 
 
 def cost_table_html(table: pd.DataFrame, output) -> None:

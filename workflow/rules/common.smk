@@ -9,6 +9,7 @@ from snakemake.utils import validate
 
 from dem_cases.schedule import plan_schedule
 from drumflow.campaign import expand_campaign
+from drumflow.campaign.judge import scene_family
 from drumflow_base.errors import DrumflowError
 
 validate(config, "../../config/schemas/config.schema.yaml")
@@ -42,15 +43,29 @@ def case_omega(wildcards):
 
 
 def case_table():
-    """Per case, in name order: its name, restitution and rotation-rate series (Eq. 14 is fitted per series)."""
-    return [
-        {
-            "case": name,
-            "restitution": CASES[name].scene.grains.restitution,
-            "series": CASES[name].series,
-        }
-        for name in sorted(CASES)
-    ]
+    """Per case, in name order, what the judge needs besides its profile (drumflow.campaign.judge).
+
+    Its Omega and H, restitution, rotation-rate series (Eq. 14 is fitted per
+    series), family (cases that share grains and walls, which the
+    independence claims and Eq. 17 compare) and the share of its steps spent
+    averaging (to price what would decide an inconclusive verdict).
+    """
+    rows = []
+    for name in sorted(CASES):
+        case = CASES[name]
+        schedule = plan_schedule(case.scene)
+        rows.append(
+            {
+                "case": name,
+                "omega": case.omega,
+                "H": case.radius,
+                "restitution": case.scene.grains.restitution,
+                "series": case.series,
+                "family": scene_family(case.scene.to_dict()),
+                "average_fraction": schedule.average / schedule.total,
+            }
+        )
+    return rows
 
 
 def liggghts_ranks(wildcards):

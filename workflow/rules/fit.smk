@@ -26,9 +26,12 @@ rule fit_profile:
 
 rule judge_campaign:
     input:
-        fits=expand(rules.fit_profile.output.fit, case=sorted(CASES)),
         profiles=expand(rules.coarse_grain_profiles.output.profiles, case=sorted(CASES)),
+        sidecars=expand(rules.coarse_grain_profiles.output.sidecar, case=sorted(CASES)),
+        runs=expand(rules.run_liggghts.benchmark, case=sorted(CASES)),
     output:
+        cases="results/judge_campaign/{campaign}/cases.csv",
+        verdicts="results/judge_campaign/{campaign}/verdicts.csv",
         campaign="results/judge_campaign/{campaign}/campaign.json",
     log:
         "logs/judge_campaign/{campaign}.log",
@@ -40,6 +43,7 @@ rule judge_campaign:
         runtime=20,
     params:
         cases=case_table(),
-        form=lookup(dpath="fit/form", within=config),
+        wall_margin=lookup(dpath="fit/wall_margin", within=config),
+        verdicts=config.get("verdicts", {}),
     script:
         "../scripts/judge_campaign.py"

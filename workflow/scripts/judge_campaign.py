@@ -1,13 +1,20 @@
-"""Glue: the campaign fits and the verdicts on the model's claims (drumflow.campaign)."""
+"""Glue: the case table, then the verdicts on the model's claims (drumflow.campaign.judge, as python -m drumflow judge)."""
 
+import os
 import sys
 
-from drumflow.campaign import fit_across_cases, judge_claims, load_case_fits
-from drumflow_base.io import write_json
+import pandas as pd
+
+from drumflow.campaign.judge import judge_campaign_file, write_case_table
+from drumflow.campaign.verdicts import Settings
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long as the job
-records = load_case_fits(snakemake.input.fits, snakemake.params.cases)
-result = fit_across_cases(records, form=snakemake.params.form)
-result["verdicts"] = judge_claims(result)
-write_json(snakemake.output.campaign, result)
-print({part: result[part]["status"] for part in ("shared", "flow_angle", "thickness_scaling")}, file=sys.stderr)
+out = os.path.dirname(snakemake.output.cases)
+rows = []
+for case, profiles, run in zip(snakemake.params.cases, snakemake.input.profiles, snakemake.input.runs, strict=True):
+    cpu = pd.read_csv(run, sep="\t")["cpu_time"].iloc[-1]
+    rows.append({**case, "profiles": os.path.relpath(profiles, out), "cpu_s": float(cpu)})
+write_case_table(snakemake.output.cases, rows)
+result = judge_campaign_file(snakemake.output.cases, out, wall_margin=snakemake.params.wall_margin,
+                             settings=Settings.from_config(snakemake.params.verdicts))
+print({v["claim_id"]: v["verdict"] for v in result["verdicts"]}, file=sys.stderr)

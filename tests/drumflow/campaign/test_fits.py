@@ -8,7 +8,6 @@ import pandas as pd
 from numpy.testing import assert_allclose
 
 from drumflow.campaign.fits import fit_across_cases, load_case_fits
-from drumflow.campaign.verdicts import judge_claims
 from model import fit_profile_file, flowing_layer_thickness, velocity_profile
 
 GAMMA0, LAM, H = 0.5, 2.0, 20.0
@@ -73,9 +72,6 @@ def test_eq14_is_fitted_to_each_series_apart(tmp_path):
     assert_allclose([angle["by_series"]["soft"]["phi_M"], angle["by_series"]["soft"]["p"]], [phi_other, p_other],
                     rtol=1e-6)
     assert {row["case"]: row["series"] for row in result["cases"]}["soft_omega0.01"] == "soft"
-    verdict = {v["claim"]: v for v in judge_claims(result)}["theta = Phi_M + p Omega (Eq. 14)"]
-    assert verdict["verdict"] == "supported"
-    assert "4 rates of series main" in verdict["evidence"] and "1 other series" in verdict["evidence"]
 
 
 def test_a_campaign_too_small_for_eq14_says_why_instead_of_failing(tmp_path):

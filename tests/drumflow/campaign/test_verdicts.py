@@ -1,79 +1,121 @@
-"""Verdicts on the model's claims, from campaign results with a known answer."""
+"""drumflow.campaign.verdicts: synthetic campaigns with a known truth give the verdicts they must.
 
-import copy
+Each campaign is written by drumflow.campaign.synthetic and judged by the
+same code as python -m drumflow judge. A model-true campaign precise enough
+to decide must hold every claim it tests; a campaign that breaks one claim
+must fail that claim; an under-powered one must stay inconclusive.
+"""
 
 import pytest
 
-from drumflow.campaign.verdicts import judge_claims
+from drumflow.campaign.errors import CampaignError
+from drumflow.campaign.judge import judge_campaign, read_case_table
+from drumflow.campaign.synthetic import Truth, write_synthetic_campaign
+from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS, Settings
+
+PRECISE = {"relative_error": 0.005, "theta_err_deg": 0.05, "floor": 5e-5}
+RATES = [{"omega": w, "H": 20.0} for w in (0.01, 0.015, 0.02, 0.03, 0.04)]
+SIZES = [{"omega": 0.02, "H": h} for h in (15.0, 30.0)]
+RESTITUTIONS = [{"omega": 0.02, "H": 20.0, "restitution": e} for e in (0.3, 0.9)]
 
 
-def case(R, slope, theta, *, restitution=0.6, omega=0.02, decades=2.5, r2=0.999, linear_r2=0.999, status="fitted"):
-    return {"case": f"c{R}", "status": status, "R": R, "slope": slope, "slope_err": 0.01, "theta_deg": theta,
-            "restitution": restitution, "omega": omega, "creep_decades": decades, "creep_r2": r2,
-            "decay_length": 1.1, "linear_r2": linear_r2}
+def _judge(tmp_path_factory, cases, truth, seed=1):
+    folder = tmp_path_factory.mktemp("campaign")
+    path = write_synthetic_campaign(folder, cases, truth, seed=seed)
+    result = judge_campaign(read_case_table(path))
+    return {v["claim_id"]: v for v in result["verdicts"]}, result
 
 
-def result(cases, *, chi2_angle=1.0, c=1.5, c_eq17=1.5):
-    return {
-        "cases": cases,
-        "shared": {"gamma0": 0.6, "lam": 2.2},
-        "flow_angle": {"status": "fitted", "phi_M_deg": 30.0, "phi_M_err_deg": 0.5, "p": 10.0, "p_err": 1.0,
-                       "chi2_red": chi2_angle, "series": "all cases",
-                       "n_rates": len({c["omega"] for c in cases if c.get("theta_deg") is not None})},
-        "thickness_scaling": {"status": "fitted", "slope": c, "slope_err": 0.05, "slope_eq17": c_eq17},
-    }
+@pytest.fixture(scope="module")
+def model_true(tmp_path_factory):
+    return _judge(tmp_path_factory, RATES + SIZES + RESTITUTIONS, Truth(**PRECISE), seed=2)
 
 
-CONSTANT = [case(R, 0.6, th, omega=om) for R, th, om in ((2.0, 36.0, 0.01), (3.0, 40.0, 0.02), (4.0, 44.0, 0.03))]
+def test_every_claim_of_the_table_is_judged_with_every_column(model_true):
+    verdicts, result = model_true
+    assert list(verdicts) == list(CLAIMS) == result["claims"]
+    assert set(CLAIMS) >= {"creep_exponential", "creep_length", "layer_linear", "gamma0_vs_R", "gamma0_vs_theta",
+                           "gamma0_vs_restitution", "theta_linear_in_omega", "R_scaling", "nu_two_plateaus",
+                           "temperature_constant", "surface_shear"}
+    for row in verdicts.values():
+        assert set(VERDICT_COLUMNS) <= set(row)
+        assert row["verdict"] in ("holds", "fails", "inconclusive", "not tested")
 
 
-def verdicts(data):
-    return {v["claim"]: v["verdict"] for v in judge_claims(data)}
+def test_a_precise_model_true_campaign_holds_every_claim(model_true):
+    verdicts, _ = model_true
+    assert {k: v["verdict"] for k, v in verdicts.items()} == dict.fromkeys(CLAIMS, "holds")
 
 
-def test_a_campaign_that_follows_the_model_supports_every_claim_it_tests():
-    got = verdicts(result(copy.deepcopy(CONSTANT)))
-    assert got["the velocity decays exponentially with depth in the static phase"] == "supported"
-    assert got["the velocity is linear in the flowing layer"] == "supported"
-    assert got["gamma0 (the slope of the flowing layer) does not depend on the layer thickness R"] == "supported"
-    assert got["gamma0 (the slope of the flowing layer) does not depend on the flow angle theta"] == "supported"
-    assert got["gamma0 (the slope of the flowing layer) does not depend on the restitution"] == "not tested"
-    assert got["theta = Phi_M + p Omega (Eq. 14)"] == "supported"
-    assert got["R = H (4 Omega / 3 gamma0)^(1/2) (Eq. 17)"] == "supported"
+def test_a_model_true_campaign_in_the_full_form_prefers_the_full_form(tmp_path_factory):
+    verdicts, result = _judge(tmp_path_factory, RATES, Truth(form="full", lam=1.2, **PRECISE), seed=3)
+    assert verdicts["surface_shear"]["verdict"] == "fails"
+    assert verdicts["surface_shear"]["measured"] < -Settings().surface_shear_delta_aic
+    assert {c["form_used"] for c in result["cases"]} == {"full"}
+    assert verdicts["creep_exponential"]["verdict"] == "holds"
 
 
-def test_a_slope_growing_with_R_is_caught():
-    cases = [case(R, 0.4 + 0.1 * R, 40.0 + R) for R in (2.0, 3.0, 4.0, 5.0)]  # 10 errors per d
-    got = verdicts(result(cases))
-    assert got["gamma0 (the slope of the flowing layer) does not depend on the layer thickness R"] == "not supported"
+def test_gamma0_rising_30_percent_with_omega_fails_its_independence(tmp_path_factory):
+    verdicts, _ = _judge(tmp_path_factory, RATES, Truth(gamma0_rise=0.3, **PRECISE), seed=4)
+    assert verdicts["gamma0_vs_R"]["verdict"] == "fails"
+    assert verdicts["gamma0_vs_theta"]["verdict"] == "fails"
+    assert verdicts["gamma0_vs_R"]["measured"] == pytest.approx(0.3, abs=0.1)
 
 
-def test_restitution_is_judged_when_the_campaign_varies_it():
-    cases = [case(3.0, 0.6 + 0.2 * e, 40.0, restitution=e) for e in (0.3, 0.6, 0.9)]
-    judged = {v["claim"]: v for v in judge_claims(result(cases))}
-    item = judged["gamma0 (the slope of the flowing layer) does not depend on the restitution"]
-    assert item["verdict"] == "not supported" and "3 cases" in item["evidence"]
+def test_theta_curved_in_omega_fails_eq14(tmp_path_factory):
+    rates = [{"omega": w, "H": 20.0} for w in (0.005, 0.01, 0.015, 0.02, 0.03, 0.04)]
+    verdicts, _ = _judge(tmp_path_factory, rates, Truth(theta_alpha=0.5, **PRECISE), seed=5)
+    assert verdicts["theta_linear_in_omega"]["verdict"] == "fails"
+    assert verdicts["theta_linear_in_omega"]["measured"] == pytest.approx(0.5, abs=0.2)
 
 
-@pytest.mark.parametrize(("decades", "r2", "expected"), [(2.5, 0.999, "supported"), (1.2, 0.999, "not supported"),
-                                                         (3.0, 0.9, "not supported")])
-def test_creep_thresholds(decades, r2, expected):
-    cases = [case(R, 0.6, 40.0, decades=decades, r2=r2) for R in (2.0, 3.0)]
-    assert verdicts(result(cases))["the velocity decays exponentially with depth in the static phase"] == expected
+def test_R_as_omega_to_the_quarter_fails_eq17(tmp_path_factory):
+    verdicts, _ = _judge(tmp_path_factory, RATES, Truth(R_omega_exponent=0.25, **PRECISE), seed=6)
+    row = verdicts["R_scaling"]
+    assert row["verdict"] == "fails"
+    assert row["details"]["parts"]["exponent of Omega"]["verdict"] == "fails"
+    assert "not tested: exponent of H" in row["evidence"]
 
 
-def test_some_cases_without_creep_partly_support_it():
-    cases = copy.deepcopy(CONSTANT)
-    cases[0]["creep_decades"] = 1.0
-    assert verdicts(result(cases))["the velocity decays exponentially with depth in the static phase"] == "partly supported"
+def test_a_temperature_falling_through_the_layer_fails_its_constancy(tmp_path_factory):
+    verdicts, _ = _judge(tmp_path_factory, RATES[:3], Truth(temperature_log_span=2.0, **PRECISE), seed=7)
+    assert verdicts["temperature_constant"]["verdict"] == "fails"
 
 
-def test_eq17_off_by_thirty_percent_is_not_supported_and_a_bent_theta_line_only_partly():
-    got = verdicts(result(copy.deepcopy(CONSTANT), chi2_angle=12.0, c=1.05, c_eq17=1.5))
-    assert got["R = H (4 Omega / 3 gamma0)^(1/2) (Eq. 17)"] == "not supported"
-    assert got["theta = Phi_M + p Omega (Eq. 14)"] == "partly supported"
+def test_two_noisy_cases_decide_nothing_and_say_what_would(tmp_path_factory):
+    noisy = Truth(relative_error=0.15, theta_err_deg=2.0, floor=2e-3)
+    verdicts, _ = _judge(tmp_path_factory, [{"omega": 0.02, "H": 20.0}, {"omega": 0.03, "H": 20.0}], noisy, seed=8)
+    assert not any(v["verdict"] == "holds" for v in verdicts.values())
+    for claim in ("theta_linear_in_omega", "gamma0_vs_restitution"):
+        assert verdicts[claim]["verdict"] == "not tested"
+        assert verdicts[claim]["decide_with"]
+    for row in verdicts.values():
+        if row["verdict"] == "inconclusive":
+            assert row["decide_with"], row["claim_id"]
 
 
-def test_two_rotation_rates_do_not_test_eq14():
-    cases = [case(R, 0.6, 40.0, omega=om) for R, om in ((2.0, 0.01), (3.0, 0.02), (3.5, 0.02))]
-    assert verdicts(result(cases))["theta = Phi_M + p Omega (Eq. 14)"] == "not tested"
+def test_a_case_without_a_theta_error_is_left_out_of_eq14_and_the_rest_still_weigh(tmp_path_factory):
+    cases = [dict(c) for c in RATES]
+    cases[2]["theta_err"] = False
+    verdicts, _ = _judge(tmp_path_factory, cases, Truth(**PRECISE), seed=9)
+    row = verdicts["theta_linear_in_omega"]
+    assert row["verdict"] == "holds"
+    assert "no theta error" in row["evidence"] and "4 cases at 4 rates" in row["evidence"]
+
+
+def test_restitution_is_judged_only_at_one_omega_and_one_H(tmp_path_factory):
+    """Cases at other rates do not enter the restitution test, whatever their restitution."""
+    cases = RESTITUTIONS + [{"omega": 0.02, "H": 20.0}, {"omega": 0.04, "H": 20.0, "restitution": 0.1}]
+    verdicts, _ = _judge(tmp_path_factory, cases, Truth(**PRECISE), seed=10)
+    row = verdicts["gamma0_vs_restitution"]
+    assert row["details"]["x"] == pytest.approx([0.3, 0.9, 0.6])
+    assert "3 cases, 3 values" in row["evidence"]
+
+
+def test_settings_come_from_a_config_block_and_bad_names_are_refused():
+    assert Settings.from_config({"gamma0_change": 0.2}).gamma0_change == 0.2
+    assert Settings.from_config(None) == Settings()
+    with pytest.raises(CampaignError, match=r"verdicts\.gamma0: unknown tolerance"):
+        Settings.from_config({"gamma0": 0.2})
+    with pytest.raises(CampaignError, match=r"verdicts\.creep_length=-1: allowed: a finite number > 0"):
+        Settings.from_config({"creep_length": -1})

@@ -1,0 +1,326 @@
+r"""Judge a campaign from its profiles: the case table in, ``verdicts.csv`` and ``campaign.json`` out.
+
+``python -m drumflow judge CAMPAIGN.csv -o OUTDIR`` and the workflow's
+``judge_campaign`` rule both call :func:`judge_campaign_file`, so profiles
+from this workflow or from another DEM code, written in the profile CSV
+format (:mod:`drumflow_base.profile_table`), are judged the same way.
+
+The case table
+--------------
+One row per case:
+
+- ``case`` (a name) and ``profiles`` (a profile CSV, relative to the table,
+  with its JSON sidecar beside it);
+- ``omega`` (sqrt(g/d)) and ``H`` (d);
+- optional: ``restitution``; ``series`` (cases of one drum and material that
+  differ in Omega alone: Eq. 14 is fitted per series); ``family`` (cases of
+  one material and drum walls, which may differ in Omega, H, restitution and
+  seed: the independence tests and Eq. 17 compare cases within a family);
+  ``theta_deg``, ``theta_err_deg`` and ``noise_floor``, which override the
+  sidecar (the sidecar may be missing when they are given); ``cpu_s`` and
+  ``average_fraction`` (the CPU seconds of the case's DEM run and the share
+  of its steps spent averaging), from which an inconclusive verdict prices
+  the campaign that would decide it.
+
+Each case is fitted in both forms (:func:`model.fit_profile_file`), its
+shapes are measured (:mod:`drumflow.campaign.shapes`), its preconditions
+checked, and every claim of :data:`drumflow.campaign.verdicts.CLAIMS` judged.
+"""
+
+import csv
+import hashlib
+import json
+import math
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+from drumflow.campaign.errors import CampaignError
+from drumflow.campaign.fits import fit_across_cases
+from drumflow.campaign.shapes import compare_forms, measure_case
+from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS, Settings, judge_claims
+from drumflow_base.io import atomic_open, write_json
+from drumflow_base.profile_table import read_profile_table
+from model import fit_profile_file
+from model.profile_fit import DEFAULT_WALL_MARGIN
+
+__all__ = ["CASE_COLUMNS", "judge_campaign", "judge_campaign_file", "prepare_case", "read_case_table",
+           "scene_family", "write_case_table"]
+
+REQUIRED = ("case", "profiles", "omega", "H")
+OPTIONAL = ("restitution", "series", "family", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s",
+            "average_fraction")
+CASE_COLUMNS = REQUIRED + OPTIONAL
+"""The columns of a case table, the required first."""
+_NUMBERS = ("omega", "H", "restitution", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s", "average_fraction")
+_POSITIVE = ("omega", "H")
+PROFILE_FIELDS = ("z", "velocity_rel", "velocity_rel_err", "volume_fraction", "volume_fraction_err", "temperature")
+
+
+def scene_family(scene_data: Mapping) -> str:
+    """A short label for what a case's scene is apart from Omega, H, restitution and seed.
+
+    Cases with the same label share grains (but for their restitution), drum
+    walls, fill and numerics: the independence claims and Eq. 17 compare
+    cases within one family.
+    """
+    data = json.loads(json.dumps(scene_data, default=str))
+    data.pop("seed", None)
+    for group, key in (("drum", "omega"), ("drum", "radius"), ("grains", "restitution")):
+        data.get(group, {}).pop(key, None)
+    return hashlib.sha1(json.dumps(data, sort_keys=True).encode()).hexdigest()[:8]
+
+
+def _number(text: str, column: str, where: str) -> float | None:
+    text = text.strip()
+    if text == "":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise CampaignError(f"{where}: column {column!r} has a non-numeric value {text!r}") from None
+    if not math.isfinite(value):
+        raise CampaignError(f"{where}: column {column!r} has {text!r}; every value must be finite")
+    if column in _POSITIVE and not value > 0.0:
+        raise CampaignError(f"{where}: column {column!r} has {text!r}; allowed: a number > 0")
+    if column in ("theta_err_deg", "noise_floor", "cpu_s") and value < 0.0:
+        raise CampaignError(f"{where}: column {column!r} has {text!r}; allowed: a number >= 0")
+    return value
+
+
+def read_case_table(path: str | Path) -> list[dict]:
+    """The rows of a case table, checked, with ``profiles`` resolved against the table's folder.
+
+    Raises
+    ------
+    CampaignError
+        Naming the file, the line and the column: a missing file or column, a
+        bad number, a repeated case name, no rows.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise CampaignError(f"{path}: no such case table")
+    try:
+        with path.open(newline="", encoding="utf-8") as handle:
+            reader = csv.DictReader(handle, skipinitialspace=True)
+            header = [h.strip() for h in (reader.fieldnames or [])]
+            rows = list(reader)
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        raise CampaignError(f"{path}: not a readable CSV ({exc})") from None
+    missing = [c for c in REQUIRED if c not in header]
+    if missing:
+        raise CampaignError(f"{path}: missing column {missing[0]!r} (found: {', '.join(header) or 'nothing'})")
+    unknown = [c for c in header if c not in CASE_COLUMNS]
+    if unknown:
+        raise CampaignError(f"{path}: unknown column {unknown[0]!r} (allowed: {', '.join(CASE_COLUMNS)})")
+    if not rows:
+        raise CampaignError(f"{path}: a header and no cases")
+    cases, seen = [], set()
+    for line, raw in enumerate(rows, start=2):
+        where = f"{path} line {line}"
+        row = {k.strip(): (v if v is not None else "") for k, v in raw.items() if k is not None}
+        if None in raw:
+            raise CampaignError(f"{where}: more fields than the header has")
+        name = row["case"].strip()
+        if not name:
+            raise CampaignError(f"{where}: column 'case' is empty")
+        if name in seen:
+            raise CampaignError(f"{where}: case {name!r} appears twice")
+        seen.add(name)
+        case = {"case": name, "profiles": str(path.parent / row["profiles"].strip())}
+        if not row["profiles"].strip():
+            raise CampaignError(f"{where}: column 'profiles' is empty")
+        for column in _NUMBERS:
+            value = _number(row.get(column, ""), column, where) if column in row else None
+            if column in REQUIRED and value is None:
+                raise CampaignError(f"{where}: column {column!r} is empty")
+            case[column] = value
+        for column in ("series", "family"):
+            case[column] = (row.get(column) or "").strip() or None
+        cases.append(case)
+    return cases
+
+
+def write_case_table(path: str | Path, cases: Sequence[Mapping]) -> None:
+    """Write a case table (the columns of :data:`CASE_COLUMNS` that any case has), atomically."""
+    columns = [c for c in CASE_COLUMNS if c in REQUIRED or any(case.get(c) is not None for case in cases)]
+    with atomic_open(path) as handle:
+        writer = csv.DictWriter(handle, fieldnames=columns, lineterminator="\n")
+        writer.writeheader()
+        for case in cases:
+            writer.writerow({c: ("" if case.get(c) is None else case[c]) for c in columns})
+
+
+def _precondition(ok: bool, reason: str, **values) -> dict:
+    return {"ok": bool(ok), "reason": reason, **values}
+
+
+def _preconditions(case: dict, record: dict, shapes: dict, settings: Settings) -> dict:
+    fit = record.get("fit") or {}
+    status = record["status"]
+    froude = case["omega"] ** 2 * case["H"]
+    if froude <= settings.froude_rolling_max:
+        regime = "rolling"
+    elif froude <= settings.froude_cascading_max:
+        regime = "rolling or cascading"
+    else:
+        regime = "cataracting or beyond"
+    rolling_reason = (f"Froude number Omega^2 H = {froude:.3g}: {regime}"
+                      + (" (the surface's curvature is not measured)" if regime == "rolling or cascading" else ""))
+    ratios = {"H_over_R": shapes.get("H_over_R"), "R_over_lambda": shapes.get("R_over_lambda")}
+    separated = (ratios["H_over_R"] is not None and ratios["H_over_R"] >= settings.H_over_R_min
+                 and ratios["R_over_lambda"] is not None and ratios["R_over_lambda"] >= settings.R_over_lambda_min)
+    if ratios["H_over_R"] is None:
+        separation_reason = "no fitted R and lambda"
+    else:
+        separation_reason = (f"H/R = {ratios['H_over_R']:.3g} (need >= {settings.H_over_R_min:g}), R/lambda ="
+                             f" {ratios['R_over_lambda']:.3g} (need >= {settings.R_over_lambda_min:g})")
+    steady = case.get("steady")
+    drum_term = None
+    if fit.get("gamma0") and fit.get("R"):
+        drum_term = case["omega"] * fit["R"] / (2.0 * case["H"] * fit["gamma0"])
+    return {
+        "fitted": _precondition(status == "fitted", f"fit {status}" + (f": {record.get('reason')}" if record.get("reason") else "")),
+        "steady": _precondition(steady is not False,
+                                "no steady window was found: " + str(case.get("steady_reason")) if steady is False
+                                else ("steady window found" if steady else "steadiness not recorded in the sidecar")),
+        "rolling": _precondition(froude <= settings.froude_cascading_max, rolling_reason, froude=froude, regime=regime),
+        "scale_separation": _precondition(separated, separation_reason, **ratios),
+        "drum_term": _precondition(True, "Eq. 16's drum term changes the layer's velocity by Omega R / (2 H gamma0) ="
+                                         f" {drum_term:.2g} of gamma0 R: left out" if drum_term is not None
+                                   else "no fit", ratio=drum_term),
+    }
+
+
+def prepare_case(row: Mapping, *, wall_margin: float, settings: Settings) -> dict:
+    """One case fitted in both forms, measured, and checked against the preconditions of the claims.
+
+    Raises
+    ------
+    ProfileFormatError
+        If its profile cannot be read.
+    """
+    table = read_profile_table(row["profiles"], PROFILE_FIELDS)
+    side = table.sidecar
+    kwargs = {"omega": row["omega"], "H": row["H"], "wall_margin": wall_margin, "noise_floor": row.get("noise_floor")}
+    asymptotic = fit_profile_file(row["profiles"], form="asymptotic", **kwargs)
+    full = fit_profile_file(row["profiles"], form="full", **kwargs)
+    comparison = compare_forms(asymptotic, full)
+    prefers_full = comparison is not None and comparison["delta_aic_scaled"] < -settings.surface_shear_delta_aic
+    record = full if prefers_full else asymptotic
+    case = {key: row.get(key) for key in CASE_COLUMNS}
+    theta = row.get("theta_deg") if row.get("theta_deg") is not None else table.sidecar_number("theta_deg")
+    theta_err = (row.get("theta_err_deg") if row.get("theta_err_deg") is not None
+                 else table.sidecar_number("theta_err_deg"))
+    case.update(theta_deg=theta, theta_err_deg=theta_err, steady=side.get("steady"),
+                steady_reason=side.get("steady_reason"), family=row.get("family") or "all",
+                series=row.get("series") or row.get("family") or "all")
+    case["form_used"] = "full" if prefers_full else "asymptotic"
+    case["form_reason"] = ("the full form fits better by the summed Delta AIC" if prefers_full else
+                           "Eq. 11, the simpler form, is not rejected against the full form")
+    shapes = measure_case(record, table)
+    shapes["surface_shear"] = comparison
+    case.update(record=record, full_record=full, shapes=shapes)
+    case["preconditions"] = _preconditions(case, record, shapes, settings)
+    return case
+
+
+def _case_row(case: dict) -> dict:
+    """The campaign.json row of a case: what it is, its fit and why it enters or not."""
+    fit = case["record"].get("fit") or {}
+    linear = ((fit.get("regimes") or {}).get("linear") or {})
+    exponential = ((fit.get("regimes") or {}).get("exponential") or {})
+    return {
+        "case": case["case"], "omega": case["omega"], "H": case["H"], "restitution": case["restitution"],
+        "series": case["series"], "family": case["family"], "theta_deg": case["theta_deg"],
+        "theta_err_deg": case["theta_err_deg"], "steady": case["steady"], "steady_reason": case["steady_reason"],
+        "status": case["record"]["status"], "reason": case["record"].get("reason"), "form_used": case["form_used"],
+        "gamma0": fit.get("gamma0"), "gamma0_err": fit.get("gamma0_err"), "lam": fit.get("lam"),
+        "lam_err": fit.get("lam_err"), "R": fit.get("R"), "R_err": fit.get("R_err"), "chi2_red": fit.get("chi2_red"),
+        "slope": linear.get("slope"), "slope_err": linear.get("slope_err"),
+        "decay_length": exponential.get("decay_length"), "decay_length_err": exponential.get("decay_length_err"),
+        "creep_decades": exponential.get("decades"),
+        "preconditions": case["preconditions"], "shapes": case["shapes"], "profiles": case["profiles"],
+    }
+
+
+def judge_campaign(rows: Sequence[Mapping], *, wall_margin: float = DEFAULT_WALL_MARGIN,
+                   settings: Settings | None = None, form: str = "asymptotic") -> dict:
+    """Every case prepared, the fits across them, and every claim judged.
+
+    Returns
+    -------
+    dict
+        JSON-ready campaign: ``cases`` (with preconditions and shapes),
+        ``shared`` (the joint fit of gamma0 and lambda over the cases that
+        meet their preconditions), ``flow_angle`` and ``thickness_scaling``
+        (for the report's figures), ``verdicts`` and ``settings``.
+    """
+    settings = settings or Settings()
+    if not rows:
+        raise CampaignError("the campaign has no cases")
+    cases = [prepare_case(row, wall_margin=wall_margin, settings=settings) for row in rows]
+    good = [c for c in cases if all(c["preconditions"][k]["ok"] for k in ("fitted", "steady", "rolling"))]
+    records = [{**c["record"], "case": c["case"], "restitution": c["restitution"], "series": c["series"],
+                "theta_deg": c["theta_deg"], "theta_err_deg": c["theta_err_deg"]} for c in good]
+    across = fit_across_cases(records, form=form) if records else {
+        "cases": [], "shared": {"status": "failed", "reason": "no case meets the preconditions"},
+        "flow_angle": {"status": "failed", "reason": "no case meets the preconditions", "by_series": {}},
+        "thickness_scaling": {"status": "failed", "reason": "no case meets the preconditions"}}
+    shared_R = {row["case"]: row for row in across["cases"]}
+    case_rows = []
+    for case in cases:
+        row = _case_row(case)
+        joint = shared_R.get(case["case"], {})
+        row.update(R_shared=joint.get("R_shared"), R_shared_err=joint.get("R_shared_err"),
+                   R_eq17_shared=joint.get("R_eq17_shared"))
+        case_rows.append(row)
+    return {
+        "cases": case_rows,
+        "shared": across["shared"],
+        "flow_angle": across["flow_angle"],
+        "thickness_scaling": across["thickness_scaling"],
+        "verdicts": judge_claims(cases, settings),
+        "claims": list(CLAIMS),
+        "settings": {f: getattr(settings, f) for f in settings.__dataclass_fields__},
+        "wall_margin": wall_margin,
+        "form": form,
+    }
+
+
+def _jsonable(value):
+    """`value` with every non-finite float as None and numpy scalars as Python ones, for strict JSON."""
+    if isinstance(value, Mapping):
+        return {str(k): _jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_jsonable(v) for v in value]
+    if hasattr(value, "item") and not isinstance(value, str):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _csv_value(value):
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.6g}"
+    return value
+
+
+def judge_campaign_file(case_table: str | Path, outdir: str | Path, *, wall_margin: float = DEFAULT_WALL_MARGIN,
+                        settings: Settings | None = None) -> dict:
+    """Judge the campaign of a case table and write ``verdicts.csv`` and ``campaign.json`` into `outdir`.
+
+    Everything is read and computed before anything is written; each file is
+    written atomically.
+    """
+    result = _jsonable(judge_campaign(read_case_table(case_table), wall_margin=wall_margin, settings=settings))
+    outdir = Path(outdir)
+    with atomic_open(outdir / "verdicts.csv") as handle:
+        writer = csv.DictWriter(handle, fieldnames=VERDICT_COLUMNS, lineterminator="\n", extrasaction="ignore")
+        writer.writeheader()
+        for row in result["verdicts"]:
+            writer.writerow({k: _csv_value(row[k]) for k in VERDICT_COLUMNS})
+    write_json(outdir / "campaign.json", result)
+    return result

@@ -1,0 +1,186 @@
+r"""The statistics behind the verdicts: intervals, weighted fits, goodness of fit, and what would decide.
+
+A verdict compares the 95% interval of a measured deviation from the model's
+prediction with a named tolerance (:func:`verdict_from_interval`): it
+``holds`` when the interval lies inside the tolerance, ``fails`` when it lies
+outside, and is ``inconclusive`` when it straddles a boundary. This is an
+equivalence test: it asks whether the deviation is smaller than what the
+tolerance allows, which DEM data of any precision can answer, rather than
+whether it is exactly zero, which a chi^2 at DEM precision always rejects.
+The chi^2 of the prediction is still reported, as a p-value with its real
+degrees of freedom (:func:`chi2_pvalue`), and a Birge ratio above one widens
+every interval (:func:`birge_scale`), so that errors come from the scatter of
+the data when it exceeds their stated errors.
+
+An interval has two parts, added in quadrature: the statistical error (from
+block averages and seeds, through the fits' covariances) and the systematic
+error of the analysis choices (the fit window and the surface reference),
+taken as half the spread of the estimate over those choices.
+"""
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+__all__ = [
+    "CONFIDENCE",
+    "Estimate",
+    "birge_scale",
+    "chi2_pvalue",
+    "decide_factor",
+    "verdict_from_interval",
+    "weighted_line",
+    "weighted_mean",
+    "weighted_polynomial",
+]
+
+CONFIDENCE = 0.95
+"""The confidence of every verdict's interval."""
+
+Z95 = float(stats.norm.ppf(0.5 + CONFIDENCE / 2.0))
+"""Half-width of the 95% interval in standard errors, 1.96."""
+
+VERDICTS = ("holds", "fails", "inconclusive", "not tested")
+"""The four verdicts, in the order the report explains them."""
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """A measured quantity with its statistical and systematic standard errors.
+
+    Attributes
+    ----------
+    value : float
+    stat_err : float
+        Standard error from the data (block averages, seeds), Birge-scaled.
+    sys_err : float
+        Standard error of the analysis choices (half their spread).
+    """
+
+    value: float
+    stat_err: float
+    sys_err: float = 0.0
+
+    @property
+    def err(self) -> float:
+        """The total standard error, statistical and systematic in quadrature."""
+        return math.hypot(self.stat_err, self.sys_err)
+
+    @property
+    def half_width(self) -> float:
+        """Half-width of the 95% interval."""
+        return Z95 * self.err
+
+    @property
+    def interval(self) -> tuple[float, float]:
+        """The 95% interval."""
+        return self.value - self.half_width, self.value + self.half_width
+
+    def to_dict(self) -> dict:
+        """JSON-ready: value, errors and the 95% interval."""
+        lo, hi = self.interval
+        return {"value": self.value, "stat_err": self.stat_err, "sys_err": self.sys_err, "ci95": [lo, hi]}
+
+
+def verdict_from_interval(estimate: Estimate, prediction: float, tolerance: float) -> str:
+    """``holds``, ``fails`` or ``inconclusive``: the 95% interval of the deviation against the tolerance.
+
+    Parameters
+    ----------
+    estimate : Estimate
+        The measured quantity.
+    prediction : float
+        What the model predicts for it.
+    tolerance : float
+        The largest deviation |measured - prediction| that still agrees (> 0).
+
+    Examples
+    --------
+    >>> verdict_from_interval(Estimate(1.02, 0.01), 1.0, 0.1)
+    'holds'
+    >>> verdict_from_interval(Estimate(1.5, 0.1), 1.0, 0.1)
+    'fails'
+    >>> verdict_from_interval(Estimate(1.08, 0.05), 1.0, 0.1)
+    'inconclusive'
+    """
+    if not (tolerance > 0.0 and math.isfinite(tolerance)):
+        msg = f"tolerance={tolerance!r} must be a finite number > 0"
+        raise ValueError(msg)
+    lo, hi = estimate.interval
+    lo, hi = lo - prediction, hi - prediction
+    if -tolerance <= lo and hi <= tolerance:
+        return "holds"
+    if hi < -tolerance or lo > tolerance:
+        return "fails"
+    return "inconclusive"
+
+
+def decide_factor(estimate: Estimate, prediction: float, tolerance: float) -> float | None:
+    """By how much the statistical variance must shrink for the interval to clear the nearer tolerance boundary.
+
+    Averaging k times longer (or over k times as many seeds) divides the
+    statistical variance by k when the errors fall as T^(-1/2). Returns None
+    when the systematic error alone keeps the interval across the boundary,
+    so that no amount of averaging decides.
+    """
+    distance = abs(abs(estimate.value - prediction) - tolerance) / Z95
+    if distance <= estimate.sys_err:
+        return None
+    if estimate.stat_err == 0.0:
+        return 1.0
+    return max(1.0, estimate.stat_err**2 / (distance**2 - estimate.sys_err**2))
+
+
+def chi2_pvalue(chi2: float, dof: int) -> float | None:
+    """The probability of a chi^2 at least this large with `dof` degrees of freedom, or None when dof < 1."""
+    if dof < 1:
+        return None
+    return float(stats.chi2.sf(chi2, dof))
+
+
+def birge_scale(chi2: float, dof: int) -> float:
+    """sqrt(max(1, chi2 / dof)): the factor that widens errors when the scatter exceeds them."""
+    if dof < 1:
+        return 1.0
+    return math.sqrt(max(1.0, chi2 / dof))
+
+
+def weighted_mean(values: Sequence[float], errors: Sequence[float]) -> tuple[Estimate, float, int]:
+    """Inverse-variance weighted mean, its Birge-scaled error, the chi^2 about it and its dof.
+
+    Examples
+    --------
+    >>> est, chi2, dof = weighted_mean([1.0, 3.0], [1.0, 1.0])
+    >>> est.value, round(est.stat_err, 4), chi2, dof
+    (2.0, 1.4142, 2.0, 1)
+    """
+    y = np.asarray(values, dtype=float)
+    s = np.asarray(errors, dtype=float)
+    w = 1.0 / s**2
+    mean = float(np.sum(w * y) / np.sum(w))
+    chi2 = float(np.sum(w * (y - mean) ** 2))
+    dof = y.size - 1
+    err = math.sqrt(1.0 / float(np.sum(w))) * birge_scale(chi2, dof)
+    return Estimate(mean, err), chi2, dof
+
+
+def weighted_polynomial(x, y, err, degree: int, x0: float = 0.0):
+    """Weighted least-squares polynomial in (x - x0): coefficients (lowest first), covariance, chi^2, dof.
+
+    The covariance is (A^T W A)^(-1), not yet Birge-scaled.
+    """
+    x, y, err = (np.asarray(a, dtype=float) for a in (x, y, err))
+    A = np.vander(x - x0, degree + 1, increasing=True)
+    w = 1.0 / err
+    coef, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
+    cov = np.linalg.inv((A * w[:, None]).T @ (A * w[:, None]))
+    chi2 = float(np.sum(((A @ coef - y) * w) ** 2))
+    return coef, cov, chi2, x.size - degree - 1
+
+
+def weighted_line(x, y, err):
+    """Weighted straight line y = a + b x: (a, b), their covariance, chi^2 and dof."""
+    return weighted_polynomial(x, y, err, 1)
