@@ -1,8 +1,10 @@
 # The default campaign (make demo): the default drum (H = 20 d, about 1400
 # grains between rotating frictional end plates) at four rotation rates with
-# restitution 0.6, and at Omega = 0.02 with restitution 0.3 and 0.9, so that
-# the report can judge whether gamma0 depends on the restitution. About 2
-# minutes of LIGGGHTS per case on one core.
+# restitution 0.6; at Omega = 0.02 with restitution 0.3 and 0.9, so that the
+# report can judge whether gamma0 depends on the restitution; and at
+# Omega = 0.02 in drums of H = 15, 30 and 40 d (790 to 5720 grains), so that
+# R_scaling tests the exponent of H as well as that of Omega. About 1.5
+# minutes of LIGGGHTS per H = 20 d case on one core, 6 for H = 40 d.
 campaign:
   name: demo
   groups:
@@ -15,6 +17,13 @@ campaign:
       sweep:
         drum.omega: [0.02]
         grains.restitution: [0.3, 0.9]
+    - scene: default
+      label: size
+      set:
+        phases.fill: {seconds: 1.6}    # the larger drums take longer to fill and settle
+      sweep:
+        drum.omega: [0.02]
+        drum.radius: [15.0, 30.0, 40.0]    # H (d)
 
 dem:
   dump_format: binary

@@ -108,7 +108,8 @@ def _flow_angle_fit(records: list[dict]) -> dict:
     """
     groups: dict[str, list[dict]] = {}
     for r in records:
-        if r.get("theta_deg") is not None:
+        # a case without a theta error cannot be weighed: it is left out, not the series' errors
+        if r.get("theta_deg") is not None and (r.get("theta_err_deg") or 0.0) > 0.0:
             groups.setdefault(r.get("series") or ALL_CASES, []).append(r)
     if not groups:
         return {"status": "failed", "reason": "no case has a flow angle", "series": None, "by_series": {}, "n_rates": 0}
@@ -116,9 +117,9 @@ def _flow_angle_fit(records: list[dict]) -> dict:
     for name, points in groups.items():
         omega = np.array([r["omega"] for r in points], dtype=float)
         theta = np.radians([r["theta_deg"] for r in points])
-        err = np.radians([r.get("theta_err_deg") or 0.0 for r in points])
+        err = np.radians([r["theta_err_deg"] for r in points])
         try:
-            fit = fit_flow_angle(omega, theta, err if np.all(err > 0.0) else None)
+            fit = fit_flow_angle(omega, theta, err)
             by_series[name] = {"status": "fitted", "reason": None, **fit.to_dict()}
         except ModelError as exc:
             by_series[name] = {"status": "failed", "reason": f"series {name}: {exc}"}

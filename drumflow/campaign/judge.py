@@ -57,14 +57,17 @@ PROFILE_FIELDS = ("z", "velocity_rel", "velocity_rel_err", "volume_fraction", "v
 
 
 def scene_family(scene_data: Mapping) -> str:
-    """A short label for what a case's scene is apart from Omega, H, restitution and seed.
+    """A short label for what a case's scene is apart from Omega, H, restitution, seed and numerical controls.
 
     Cases with the same label share grains (but for their restitution), drum
-    walls, fill and numerics: the independence claims and Eq. 17 compare
-    cases within one family.
+    walls and fill fraction: the independence claims and Eq. 17 compare
+    cases within one family. The phases' durations and the numerics (time
+    step, dump interval, packing used to size the fill) are left out: they
+    say how a case is run, not what it is.
     """
     data = json.loads(json.dumps(scene_data, default=str))
-    data.pop("seed", None)
+    for key in ("seed", "phases", "numerics"):
+        data.pop(key, None)
     for group, key in (("drum", "omega"), ("drum", "radius"), ("grains", "restitution")):
         data.get(group, {}).pop(key, None)
     return hashlib.sha1(json.dumps(data, sort_keys=True).encode()).hexdigest()[:8]

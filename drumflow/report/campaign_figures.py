@@ -18,7 +18,14 @@ from drumflow.report.html import format_number, format_pm, html_table, write_pag
 from model import flow_angle
 from model.paper import PAPER
 
-__all__ = ["cost_table_html", "parameter_table", "plot_flow_angle", "plot_thickness", "verdict_table"]
+__all__ = ["cost_table_html", "parameter_table", "plot_flow_angle", "plot_thickness", "reference_table", "verdict_table"]
+
+EXPERIMENTS = {
+    "creep_orpe_khakhar": 1.1,
+    "creep_komatsu": 1.0,
+}
+"""Creep decay lengths (d) of the mean velocity measured in drums: Orpe & Khakhar 2007 (J. Fluid Mech.),
+and Komatsu et al. 2001 (PRL), who found it about 1 d whatever the flow rate."""
 
 PAPER_OMEGA_MAX = 0.005
 """The largest rotation rate (sqrt(g/d)) of the paper's Fig. 2a, where its Eq. 14 line is drawn."""
@@ -163,6 +170,46 @@ def parameter_table(campaign_json, output) -> None:
              "H (4&Omega; / 3&gamma;&#775;<sub>0</sub>)<sup>1/2</sup> with the shared &gamma;&#775;<sub>0</sub>. "
              "Errors are one standard error, widened by the Birge ratio.</p>")
     write_page(output, "Campaign parameters", body)
+
+
+def reference_table(campaign_json, output) -> None:
+    """This campaign's fitted values beside the paper's and the drum experiments', with what explains each difference."""
+    data = read_json(campaign_json)
+    shared, angle = data["shared"], data["flow_angle"]
+    cases = [c for c in data["cases"] if c.get("status") == "fitted"]
+    lengths = [(c["decay_length"], c["decay_length_err"]) for c in cases if c.get("decay_length")]
+    H = sorted({c["H"] for c in data["cases"]})
+    by_series = {name: fit for name, fit in (angle.get("by_series") or {}).items()
+                 if fit.get("status") == "fitted" and fit.get("n_rates", 0) >= 2}
+    phi = "; ".join(f"{html.escape(str(name))}: {fit['phi_M_deg']:.3g} &plusmn; {fit['phi_M_err_deg']:.2g}"
+                    f" ({fit['n_rates']} rates)" for name, fit in by_series.items())
+    spread = [fit["phi_M_deg"] for fit in by_series.values()]
+    explain_phi = ("the angle of repose of grains between frictional end walls 2.33 d apart: the walls carry part"
+                   " of the weight, so the bed stands steeper than the paper's 7 mm drum of 3 mm beads")
+    if len(spread) > 1:
+        explain_phi += (f"; the series of this campaign span {min(spread):.3g}-{max(spread):.3g} deg"
+                        " (a series with frictionless end walls measures their share)")
+    mean_length = (sum(v for v, _ in lengths) / len(lengths)) if lengths else None
+    rows = [
+        ["&gamma;&#775;<sub>0</sub> (&radic;(g/d))", format_pm(shared.get("gamma0"), shared.get("gamma0_err")), "0.63", "",
+         "joint fit of every case that meets its preconditions (the paper's Fig. 2b procedure)"],
+        ["&lambda; (d)", format_pm(shared.get("lam"), shared.get("lam_err")), "3.62", "",
+         "the paper fits &lambda; to the lab-frame Eq. 16 with R from Eq. 17; here R is free and the bed's rotation"
+         " is measured and removed, which leaves the creep to set &lambda;/2"],
+        ["&Phi;<sub>M</sub> (deg), Eq. 14", format_pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5",
+         "", explain_phi + (f". By series: {phi}" if phi else "")],
+        ["p (rad per &radic;(g/d)), Eq. 14", format_pm(angle.get("p"), angle.get("p_err")), "32.6", "",
+         "Eq. 14's p = &eta;<sub>&nu;</sub> cos&Phi;<sub>M</sub> |f'(-H)| / &nu;<sub>c</sub> falls as 1/H with"
+         " f(z) = -z/H: the paper's H is 75 d"],
+        ["H (d)", ", ".join(f"{h:g}" for h in H), "75", "", "drum radius"],
+        ["creep decay length (d)", format_number(mean_length, 3) + (f" (mean of {len(lengths)} cases)" if lengths else ""),
+         "&lambda;/2 = 1.81", f"{EXPERIMENTS['creep_orpe_khakhar']:g} (Orpe &amp; Khakhar 2007); about"
+         f" {EXPERIMENTS['creep_komatsu']:g}, whatever the flow rate (Komatsu et al. 2001)",
+         "the verdicts creep_length and creep_exponential judge it against &lambda;/2 of each case"],
+    ]
+    body = html_table(rows, ["quantity", "this campaign", "paper (Bonamy &amp; Mills 2003)", "drum experiments",
+                             "what explains the difference"], caption="Reference values")
+    write_page(output, "Reference values", body)
 
 
 def _steady(case: dict) -> str:

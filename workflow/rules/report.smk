@@ -77,6 +77,12 @@ rule plot_campaign:
             category="Campaign",
             labels={"figure": "verdicts on the model's claims"},
         ),
+        reference=report(
+            "results/plot_campaign/{campaign}/reference.html",
+            caption="../report/reference.rst",
+            category="Campaign",
+            labels={"figure": "reference values"},
+        ),
     log:
         "logs/plot_campaign/{campaign}.log",
     threads: 1

@@ -1,0 +1,50 @@
+"""drumflow.report.campaign_figures: every campaign figure and table, drawn from a judged synthetic campaign."""
+
+import json
+
+import pytest
+
+from drumflow.campaign.judge import judge_campaign_file
+from drumflow.campaign.synthetic import Truth, write_synthetic_campaign
+from drumflow.campaign.verdicts import CLAIMS
+from drumflow.report import campaign_figures
+
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.fixture(scope="module")
+def campaign_json(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("judged")
+    cases = [{"omega": w, "H": 20.0} for w in (0.01, 0.02, 0.03)] + [{"omega": 0.02, "H": 30.0}]
+    path = write_synthetic_campaign(folder, cases, Truth(), seed=11)
+    judge_campaign_file(path, folder / "out")
+    return folder / "out" / "campaign.json"
+
+
+def test_the_figures_are_pngs(campaign_json, tmp_path):
+    for name, draw in (("theta.png", campaign_figures.plot_flow_angle), ("R.png", campaign_figures.plot_thickness)):
+        draw(campaign_json, tmp_path / name)
+        assert (tmp_path / name).read_bytes()[:8] == PNG
+
+
+def test_the_verdict_table_shows_every_claim_with_its_verdict(campaign_json, tmp_path):
+    campaign_figures.verdict_table(campaign_json, tmp_path / "verdicts.html")
+    page = (tmp_path / "verdicts.html").read_text()
+    verdicts = json.loads(campaign_json.read_text())["verdicts"]
+    for row in verdicts:
+        assert f"<code>{row['claim_id']}</code>" in page
+    assert all(claim in page for claim in CLAIMS)
+    assert page.count("what would decide it") == 1
+
+
+def test_the_parameter_table_says_per_case_which_form_and_whether_it_was_steady(campaign_json, tmp_path):
+    campaign_figures.parameter_table(campaign_json, tmp_path / "parameters.html")
+    page = (tmp_path / "parameters.html").read_text()
+    assert "form used" in page and "steady" in page and "asymptotic" in page
+
+
+def test_the_reference_table_sets_the_paper_and_the_experiments_beside_the_fit(campaign_json, tmp_path):
+    campaign_figures.reference_table(campaign_json, tmp_path / "reference.html")
+    page = (tmp_path / "reference.html").read_text()
+    for value in ("0.63", "3.62", "27.5", "32.6", "Orpe", "Komatsu"):
+        assert value in page
