@@ -36,6 +36,7 @@ Example
 
 from __future__ import annotations
 
+import contextlib
 import io
 import re
 import struct
@@ -159,6 +160,14 @@ class DumpFrame:
 
 # --------------------------------------------------------------------------
 # Finding and scanning files
+
+
+def _check_box(where: str, lo, hi) -> None:
+    """Box bounds must be finite, with lo <= hi on each axis."""
+    if not all(np.isfinite(v) for v in (*lo, *hi)) or any(a > b for a, b in zip(lo, hi)):
+        bounds = ", ".join(f"[{a!r}, {b!r}]" for a, b in zip(lo, hi))
+        msg = f"{where}: corrupt box bounds {bounds} (each axis needs finite lo <= hi)"
+        raise DumpFormatError(msg)
 
 
 def _first_integer(name: str) -> int:
@@ -298,7 +307,7 @@ def _scan_text(path: Path, data: bytes) -> list[FrameHeader]:
                 key = name
                 has_units = has_units or name in ("UNITS", "TIME")
             else:
-                msg = f"{where}: unknown header item 'ITEM: {name}'"
+                msg = f"{where}: unknown header item {'ITEM: ' + name!r}"
                 raise DumpFormatError(msg)
             lines = []
             for _ in range(nlines):
@@ -324,6 +333,7 @@ def _scan_text(path: Path, data: bytes) -> list[FrameHeader]:
         if any(len(b) != 2 for b in bounds):
             msg = f"{where}: triclinic or malformed box bounds are not supported (an orthogonal box is needed)"
             raise DumpFormatError(msg)
+        _check_box(where, [b[0] for b in bounds], [b[1] for b in bounds])
         if natoms < 0:
             msg = f"{where}: negative atom count {natoms}"
             raise DumpFormatError(msg)
@@ -409,6 +419,7 @@ def _scan_binary(path: Path, data: bytes, columns: Sequence[str] | None) -> list
         if triclinic:
             msg = f"{where}: triclinic boxes are not supported (an orthogonal box is needed)"
             raise DumpFormatError(msg)
+        _check_box(where, box[0::2], box[1::2])
         (size_one,) = take("<i", where)
         if magic and revision > 1:
             (ulen,) = take("<i", where)
@@ -418,6 +429,9 @@ def _scan_binary(path: Path, data: bytes, columns: Sequence[str] | None) -> list
             if flag:
                 take("<d", where)
             (clen,) = take("<i", where)
+            if clen < 0:
+                msg = f"{where}: corrupt binary dump (column-name length {clen})"
+                raise DumpFormatError(msg)
             (colbytes,) = take(f"<{clen}s", where)
             file_columns = tuple(colbytes.decode("ascii", "replace").split())
         (nchunk,) = take("<i", where)
@@ -548,7 +562,18 @@ def scan_dumps(paths: Sequence[str | Path], columns: Sequence[str] | None = None
 # Readers
 
 
+#: No grain moves faster than light: a faster one is a corrupt value (m/s).
+_SPEED_LIMIT_SI = 299_792_458.0
+#: Atom ids are exact in float64 below this.
+_ID_LIMIT = 2.0**53
+
+
 def _finish(header: FrameHeader, index: int, ids, positions, velocities, radii) -> DumpFrame:
+    ids = np.asarray(ids, dtype=np.float64) if not np.issubdtype(np.asarray(ids).dtype, np.integer) else ids
+    if ids.dtype.kind == "f":
+        if not (np.all(np.isfinite(ids)) and np.all(np.abs(ids) < _ID_LIMIT) and np.all(ids == np.rint(ids))):
+            msg = f"{header.label}: an atom id that is not an integer (a corrupt dump)"
+            raise DumpFormatError(msg)
     ids = np.asarray(ids, dtype=np.int64)
     positions = np.asarray(positions, dtype=np.float64)
     velocities = np.asarray(velocities, dtype=np.float64)
@@ -562,6 +587,18 @@ def _finish(header: FrameHeader, index: int, ids, positions, velocities, radii) 
     if np.any(radii <= 0):
         msg = f"{header.label}: a grain radius is <= 0"
         raise DumpFormatError(msg)
+    # Finite values that cannot be a grain of this box: one box length beyond it, or faster than light.
+    lo, hi = np.asarray(header.box_lo_si), np.asarray(header.box_hi_si)
+    reach = float(np.max(hi - lo))
+    if positions.size and np.any((positions < lo - reach) | (positions > hi + reach)):
+        msg = f"{header.label}: a grain lies more than the box size ({reach:.3g} m) outside the box (a corrupt dump)"
+        raise DumpFormatError(msg)
+    if np.any(radii > max(reach, 0.0)):
+        msg = f"{header.label}: a grain radius exceeds the box size ({reach:.3g} m) (a corrupt dump)"
+        raise DumpFormatError(msg)
+    if np.any(np.abs(velocities) > _SPEED_LIMIT_SI):
+        msg = f"{header.label}: a velocity beyond the speed of light (a blown-up run or a corrupt dump)"
+        raise DumpFormatError(msg)
     if ids.size > 1 and np.any(ids[1:] == ids[:-1]):
         msg = f"{header.label}: duplicate atom ids"
         raise DumpFormatError(msg)
@@ -573,7 +610,7 @@ def _table_to_frame(header: FrameHeader, index: int, table: np.ndarray) -> DumpF
     return _finish(
         header,
         index,
-        np.rint(table[:, id_col]),
+        table[:, id_col],
         table[:, pos_cols],
         table[:, vel_cols],
         table[:, radius_col] * radius_scale,
@@ -680,6 +717,21 @@ def _mdanalysis_kwargs(radius_column: str) -> dict:
     )
 
 
+@contextlib.contextmanager
+def _mdanalysis_quiet():
+    """MDAnalysis' warnings that say nothing drumflow uses is wrong."""
+    with warnings.catch_warnings():
+        # LIGGGHTS dumps carry no masses, so MDAnalysis guesses 1.0 and
+        # says so. drumflow never uses MDAnalysis masses: it weights
+        # grains by radius**3.
+        warnings.filterwarnings("ignore", message="Guessed all Masses to 1.0", category=UserWarning)
+        # Without a 'type' column MDAnalysis sets every type to 1; drumflow reads no types.
+        warnings.filterwarnings("ignore", message="Set all atom types to 1", category=UserWarning)
+        # A value beyond float32 becomes inf, which the checks of every frame refuse.
+        warnings.filterwarnings("ignore", message="overflow encountered in cast", category=RuntimeWarning)
+        yield
+
+
 def _read_mdanalysis(headers: Sequence[FrameHeader]) -> Iterator[DumpFrame]:
     import MDAnalysis
 
@@ -711,18 +763,14 @@ def _read_mdanalysis(headers: Sequence[FrameHeader]) -> Iterator[DumpFrame]:
     index = 0
     for path, file_headers in groups:
         try:
-            with warnings.catch_warnings():
-                # LIGGGHTS dumps carry no masses, so MDAnalysis guesses 1.0 and
-                # says so. drumflow never uses MDAnalysis masses: it weights
-                # grains by radius**3.
-                warnings.filterwarnings("ignore", message="Guessed all Masses to 1.0", category=UserWarning)
+            with _mdanalysis_quiet():
                 if universe is None:
                     universe = MDAnalysis.Universe(str(path), **kwargs)
                     ids = np.asarray(universe.atoms.ids, dtype=np.int64)
                 else:
                     universe.load_new(str(path), **kwargs)
             n_frames = len(universe.trajectory)
-        except (ValueError, IndexError, EOFError, OSError, KeyError, TypeError) as exc:
+        except (ValueError, IndexError, EOFError, OSError, KeyError, TypeError, OverflowError) as exc:
             msg = f"{file_headers[0].label}: MDAnalysis cannot read this dump ({str(exc).splitlines()[0][:160]})"
             raise DumpFormatError(msg) from exc
         if n_frames != len(file_headers):
@@ -731,14 +779,15 @@ def _read_mdanalysis(headers: Sequence[FrameHeader]) -> Iterator[DumpFrame]:
         trajectory = iter(universe.trajectory)
         for header in file_headers:
             try:
-                ts = next(trajectory)
+                with _mdanalysis_quiet():
+                    ts = next(trajectory)
                 positions = ts.positions.astype(np.float64) + np.asarray(header.box_lo_si)
                 velocities = ts.velocities.astype(np.float64)
                 radii = np.asarray(ts.data[radius_column], dtype=np.float64)
                 if radius_column == "diameter":
                     radii = 0.5 * radii
                 step = int(ts.data["step"])
-            except (ValueError, IndexError, EOFError, KeyError, StopIteration) as exc:
+            except (ValueError, IndexError, EOFError, KeyError, TypeError, OverflowError, StopIteration) as exc:
                 msg = f"{header.label}: corrupt atom data ({str(exc).splitlines()[0][:160]})"
                 raise DumpFormatError(msg) from exc
             if step != header.step:

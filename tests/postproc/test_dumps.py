@@ -2,9 +2,12 @@
 
 import shutil
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose, assert_array_equal
 
 from postproc.dumps import (
@@ -17,6 +20,7 @@ from postproc.dumps import (
     write_text_dump,
 )
 from postproc.errors import DumpFormatError
+from tests.fuzzing import EXAMPLES, FUZZ, assert_refused, damaged_bytes, retyped_fields, run_in_process
 
 RNG_SEED = 7
 
@@ -291,3 +295,90 @@ def test_reader_kind_mismatch(tmp_path):
         list(read_dumps(paths, reader="mdanalysis"))
     with pytest.raises(ValueError, match="reader='fast'"):
         list(read_dumps(paths, reader="fast"))
+
+
+# -- fuzzing: damaged dumps are read or refused with a DumpFormatError, never anything else ----------
+
+
+def _valid_dump(kind: str) -> bytes:
+    """Three frames of 12 atoms in one file: text, LIGGGHTS' binary layout, or the newer one in 2 chunks."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "d"
+        for k in range(3):
+            ids, pos, vel, rad, lo, hi = _frame(12, seed=RNG_SEED + k)
+            if kind == "text":
+                write_text_dump(path, 1000 * (k + 1), ids, pos, vel, rad, lo, hi, append=k > 0)
+            else:
+                write_binary_dump(path, 1000 * (k + 1), ids, pos, vel, rad, lo, hi, append=k > 0,
+                                  new_layout=kind == "binary-new", nchunk=2 if kind == "binary-new" else 1)
+        return path.read_bytes()
+
+
+FUZZ_DUMPS = {kind: _valid_dump(kind) for kind in ("text", "binary", "binary-new")}
+FUZZ_READERS = {"text": ("pandas", "mdanalysis"), "binary": ("binary",), "binary-new": ("binary",)}
+
+
+def _read_or_refuse(data: bytes, kind: str) -> None:
+    """Scan and read `data` with every reader of its kind: frames that pass every documented check, or a DumpFormatError."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / ("drum.lammpsdump" if kind == "text" else "drum.bin")
+        path.write_bytes(data)
+        for reader in FUZZ_READERS[kind]:
+            try:
+                headers = scan_dumps([path])
+                frames = list(read_dumps([path], reader=reader, headers=headers))
+            except DumpFormatError as exc:
+                assert "\n" not in str(exc), str(exc)
+                continue
+            assert len(frames) == len(headers) and len({f.n_atoms for f in frames}) == 1
+            for frame in frames:
+                assert np.all(np.isfinite(frame.positions_si)) and np.all(np.isfinite(frame.velocities_si))
+                assert np.all(frame.radii_si > 0) and np.all(np.diff(frame.ids) > 0)
+
+
+@pytest.mark.parametrize("kind", list(FUZZ_DUMPS))
+@FUZZ
+@given(data=st.data())
+def test_fuzz_damaged_bytes_are_read_or_refused(kind, data):
+    _read_or_refuse(data.draw(damaged_bytes(FUZZ_DUMPS[kind], hot=200)), kind)
+
+
+@FUZZ
+@given(damaged=retyped_fields(FUZZ_DUMPS["text"], hot=200))
+def test_fuzz_retyped_text_fields_are_read_or_refused(damaged):
+    _read_or_refuse(damaged, "text")
+
+
+@pytest.mark.parametrize("kind", ["text", "binary"])
+@settings(FUZZ, max_examples=max(1, EXAMPLES // 2))
+@given(data=st.data())
+def test_fuzz_python_dash_m_postproc_refuses_damaged_real_dumps_in_one_line(smoke_dir, kind, data):
+    """The command line on LIGGGHTS' own two frames, one damaged: exit 2, one line, no profile written.
+
+    Two frames are too few for a steady window, so an undamaged reading ends
+    in a SteadyStateError after every frame went through the readers and the
+    per-frame analysis.
+    """
+    import tempfile
+
+    from postproc.cli import cli
+
+    suffix = ".lammpsdump" if kind == "text" else ".bin"
+    first, second = sorted(smoke_dir.glob(f"*{suffix}"))
+    victim = data.draw(st.sampled_from((first, second)))
+    damage = damaged_bytes(victim.read_bytes(), hot=300) if kind == "binary" else (
+        damaged_bytes(victim.read_bytes(), hot=300) | retyped_fields(victim.read_bytes(), hot=300))
+    damaged = data.draw(damage)
+    with tempfile.TemporaryDirectory() as folder:
+        dumps = Path(folder) / "dumps"
+        dumps.mkdir()
+        for path in (first, second):
+            (dumps / path.name).write_bytes(damaged if path == victim else path.read_bytes())
+        out = Path(folder) / "out" / "profiles.csv"
+        status, stdout, stderr = run_in_process(
+            cli, ["profiles", str(dumps), "-o", str(out), "--scene", str(smoke_dir / "scene.json")])
+        assert_refused(status, stdout, stderr, outputs=(out, out.with_suffix(".json")), folder=out.parent)
