@@ -1,0 +1,97 @@
+"""drumflow.campaign.judge and python -m drumflow judge: a case table in, verdicts.csv and campaign.json out."""
+
+import csv
+import json
+import re
+import subprocess
+import sys
+
+import pytest
+
+from drumflow.__main__ import main
+from drumflow.campaign.judge import CASE_COLUMNS, read_case_table, scene_family, write_case_table
+from drumflow.campaign.synthetic import Truth, write_synthetic_campaign
+from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS
+
+
+@pytest.fixture(scope="module")
+def table(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("campaign")
+    cases = [{"omega": w, "H": 20.0} for w in (0.01, 0.02, 0.03)]
+    return write_synthetic_campaign(folder, cases, Truth(), seed=21)
+
+
+def test_judge_writes_the_verdict_table_and_the_campaign(table, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["judge", str(table), "-o", str(out)]) == 0
+    with (out / "verdicts.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert tuple(rows[0]) == VERDICT_COLUMNS
+    assert [r["claim_id"] for r in rows] == list(CLAIMS)
+    campaign = json.loads((out / "campaign.json").read_text())
+    assert [v["verdict"] for v in campaign["verdicts"]] == [r["verdict"] for r in rows]
+    assert all(c["status"] == "fitted" for c in campaign["cases"])
+    assert "creep_exponential" in capsys.readouterr().out
+
+
+def test_sidecar_values_can_be_overridden_and_the_sidecar_may_then_be_missing(table, tmp_path):
+    rows = read_case_table(table)
+    for row in rows:
+        (table.parent / row["profiles"]).with_suffix(".json").rename(tmp_path / f"{row['case']}.json")
+    try:
+        overridden = [{**r, "profiles": str(table.parent / r["profiles"]), "theta_deg": 40.0 + 100 * r["omega"],
+                       "theta_err_deg": 0.3, "noise_floor": 2e-4} for r in rows]
+        path = tmp_path / "cases.csv"
+        write_case_table(path, overridden)
+        assert main(["judge", str(path), "-o", str(tmp_path / "out")]) == 0
+        campaign = json.loads((tmp_path / "out" / "campaign.json").read_text())
+        assert [c["theta_deg"] for c in campaign["cases"]] == pytest.approx([41.0, 42.0, 43.0])
+    finally:
+        for row in rows:
+            (tmp_path / f"{row['case']}.json").rename((table.parent / row["profiles"]).with_suffix(".json"))
+
+
+@pytest.mark.parametrize(("content", "pattern"), [
+    ("case,profiles,omega\n", r"missing column 'H'"),
+    ("case,profiles,omega,H,colour\na,a.csv,0.02,20,red\n", r"unknown column 'colour'"),
+    ("case,profiles,omega,H\n", r"a header and no cases"),
+    ("case,profiles,omega,H\na,a.csv,fast,20\n", r"line 2: column 'omega' has a non-numeric value 'fast'"),
+    ("case,profiles,omega,H\na,a.csv,0.02,-20\n", r"line 2: column 'H' has '-20'; allowed: a number > 0"),
+    ("case,profiles,omega,H\na,a.csv,0.02,20\na,b.csv,0.03,20\n", r"line 3: case 'a' appears twice"),
+    ("case,profiles,omega,H\na,missing.csv,0.02,20\n", r"missing\.csv: no such file"),
+])
+def test_bad_input_is_one_line_exit_2_and_nothing_written(tmp_path, capsys, content, pattern):
+    path = tmp_path / "cases.csv"
+    path.write_text(content)
+    out = tmp_path / "out"
+    assert main(["judge", str(path), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ")
+    assert re.search(pattern, err[0]), err[0]
+    assert not out.exists()
+
+
+def test_a_bad_tolerance_in_the_config_is_named(table, tmp_path, capsys):
+    config = tmp_path / "config.yaml"
+    config.write_text("verdicts:\n  gamma0_change: 0\n")
+    assert main(["judge", str(table), "-o", str(tmp_path / "out"), "--config", str(config)]) == 2
+    assert "verdicts.gamma0_change=0: allowed: a finite number > 0" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_python_dash_m_drumflow(table, tmp_path):
+    bad = subprocess.run([sys.executable, "-m", "drumflow", "judge"], capture_output=True, text=True, check=False)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_a_family_is_the_scene_apart_from_omega_H_restitution_seed_and_numerics():
+    scene = {"drum": {"omega": 0.02, "radius": 20.0, "end_walls": "rotating"}, "grains": {"restitution": 0.6},
+             "seed": 1, "phases": {"fill": 1.0}, "numerics": {"timestep_fraction": 0.06}}
+    other = {"drum": {"omega": 0.04, "radius": 40.0, "end_walls": "rotating"}, "grains": {"restitution": 0.9},
+             "seed": 7, "phases": {"fill": 1.6}, "numerics": {"timestep_fraction": 0.12}}
+    walls = {**scene, "drum": {**scene["drum"], "end_walls": "frictionless"}}
+    assert scene_family(scene) == scene_family(other) != scene_family(walls)
+
+
+def test_the_case_table_columns_are_the_documented_ones():
+    assert CASE_COLUMNS[:4] == ("case", "profiles", "omega", "H")
