@@ -9,6 +9,9 @@ process) in a run folder made by :func:`dem_cases.deck.render_deck`:
   with an estimate of the time left;
 - it stops the run and raises :class:`~dem_cases.errors.RunError` with the
   LIGGGHTS error line on ``ERROR``, lost atoms or a kinetic-energy blow-up;
+- it notices what LIGGGHTS does not: on a full disk LIGGGHTS writes short
+  logs, dumps and restarts and exits 0, so the runner checks that every
+  thermo line it read reached the log and that every dump frame is whole;
 - run again after a kill, it resumes from the newest complete restart file
   and ends at the same final step;
 - only when every step is done does it write ``diagnostics.json``, with a
@@ -40,6 +43,7 @@ import os
 import re
 import shutil
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -312,9 +316,93 @@ def newest_complete_restart(rundir: Path, last_logged_step: int) -> tuple[int, P
 
     LIGGGHTS writes a step's restart before its thermo line, so a restart
     at step S is complete once a thermo line at a step >= S was logged.
+    An empty restart file (LIGGGHTS writes on without a word when the disk
+    is full) is never whole.
     """
-    complete = [(step, path) for step, path in restart_files(rundir) if step <= last_logged_step]
+    complete = [(step, path) for step, path in restart_files(rundir)
+                if step <= last_logged_step and path.stat().st_size > 0]
     return complete[-1] if complete else None
+
+
+def _free_space(path: Path) -> str:
+    try:
+        stats = os.statvfs(path)
+    except OSError:
+        return "unknown space"
+    return f"{stats.f_bavail * stats.f_frsize / 1024:.0f} KiB"
+
+
+def unlogged_steps(rundir: Path, screen_rows: list[ThermoRow]) -> list[int]:
+    """Thermo steps LIGGGHTS printed on its output but that did not reach ``log.liggghts``.
+
+    LIGGGHTS writes every thermo line both to its output, which the runner
+    reads through a pipe, and to its log; it does not check its writes, so
+    on a full disk the log, the dumps and the restarts come out short while
+    it carries on and exits with status 0. Lines missing from the log are
+    the sign.
+    """
+    log = rundir / LOG_NAME
+    logged = {row.step for row in parse_log(log).rows} if log.exists() else set()
+    return [row.step for row in screen_rows if row.step not in logged]
+
+
+def _text_dump_whole(path: Path, natoms: int) -> bool:
+    lines, last = 0, b"\n"
+    with path.open("rb") as handle:
+        while chunk := handle.read(1 << 20):
+            lines += chunk.count(b"\n")
+            last = chunk[-1:]
+    return last == b"\n" and lines == 9 + natoms  # TIMESTEP, NUMBER OF ATOMS, BOX BOUNDS (4), ATOMS: 9 header lines
+
+
+def _binary_dump_whole(path: Path, natoms: int) -> bool:
+    # LIGGGHTS 3.8's layout: step, natoms (int64), triclinic, 6 boundary codes, size_one, chunk count (int32),
+    # 6 box doubles before size_one; then each chunk: its value count (int32) and that many doubles.
+    size = path.stat().st_size
+    with path.open("rb") as handle:
+        header = handle.read(100)
+        if len(header) < 100:
+            return False
+        _, atoms_in_file, _ = struct.unpack_from("<qqi", header, 0)
+        size_one, nchunk = struct.unpack_from("<ii", header, 92)
+        if atoms_in_file != natoms or not 0 < nchunk < 100_000:
+            return False
+        position, values = 100, 0
+        for _ in range(nchunk):
+            handle.seek(position)
+            count = handle.read(4)
+            if len(count) < 4:
+                return False
+            (n,) = struct.unpack("<i", count)
+            values += n
+            position += 4 + 8 * n
+    return position == size and values == natoms * size_one
+
+
+def broken_dumps(rundir: Path, derived: dict) -> list[str]:
+    """The frames of a finished run that are missing or not whole, by file name.
+
+    Every frame from the end of the fill to the last step must be there
+    and hold every grain: a text frame its 9 header lines and one line per
+    grain, a binary frame its chunks to the last byte. Only the structure
+    is checked, not the numbers; :mod:`postproc` reads them.
+    """
+    steps = derived["steps"]
+    pattern = derived.get("dump_pattern", "dumps/drum.*.lammpsdump")
+    binary = pattern.endswith(".bin")
+    present = {}
+    for path in rundir.glob(pattern):
+        digits = path.name.split(".")[1]
+        if digits.isdigit():
+            present[int(digits)] = path
+    broken = []
+    for step in range(steps["fill"], steps["total"] + 1, derived["dump_every_steps"]):
+        path = present.get(step)
+        if path is None:
+            broken.append(f"the frame of step {step} (missing)")
+        elif not (_binary_dump_whole if binary else _text_dump_whole)(path, derived["particle_count"]):
+            broken.append(path.name)
+    return broken
 
 
 def _die_with_parent() -> None:  # pragma: no cover - runs in the child
@@ -558,6 +646,18 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
     if parsed.errors or returncode != 0:
         line = parsed.errors[0] if parsed.errors else f"liggghts exited with status {returncode}"
         raise RunError(f"{rundir}: LIGGGHTS failed: {line}")
+    unlogged = unlogged_steps(rundir, parsed.rows)
+    if unlogged:
+        # Its dumps and restarts are as short as its log: keep none of the restarts it wrote.
+        started = restart[0] if restart is not None else -1
+        for step, path in restart_files(rundir):
+            if step > started:
+                path.unlink(missing_ok=True)
+        raise RunError(
+            f"{rundir}: LIGGGHTS could not write its output from step {unlogged[0]} on (log.liggghts stops"
+            f" there; {_free_space(rundir)} free on that file system: a full disk?); its restarts are removed;"
+            " make room and run again"
+        )
     rows, loops, starts = merged_rows(previous_logs(rundir))
     if not rows or rows[-1].step != total:
         reached = rows[-1].step if rows else 0
@@ -568,6 +668,12 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
         raise RunError(
             f"{rundir}: {short[0].atoms} of {expected} grains in the drum at step {short[0].step};"
             " the fill phase ended before every batch was inserted, or grains were lost"
+        )
+    broken = broken_dumps(rundir, derived)
+    if broken:
+        raise RunError(
+            f"{rundir}: {len(broken)} dump frame(s) missing or not whole, the first {broken[0]}"
+            f" ({_free_space(rundir)} free on that file system: a full disk?); run again with --fresh"
         )
     _prune_restarts(rundir)
     diagnostics = compute_diagnostics(data, rows, loops, resumed_from=starts[1:],

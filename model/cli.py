@@ -3,7 +3,8 @@
 ``fit`` writes the fit record of :func:`model.profile_fit.fit_profile_file`,
 the same record the workflow's ``fit_profile`` rule writes; ``paper-figure``
 redraws the theory curves of the paper's Fig. 2. Bad input (a malformed
-profile, a bad flag) is one line on stderr with exit status 2 (see
+profile, a bad flag, an output that cannot be written: a path under a
+regular file, a full disk) is one line on stderr with exit status 2 (see
 :mod:`drumflow_base.cli`), and nothing is written then; a profile that reads
 but cannot be fitted (too few rows resolve it) writes its record with
 ``status: failed`` and exits with 1.
@@ -15,7 +16,7 @@ import sys
 
 import numpy as np
 
-from drumflow_base.io import atomic_open, write_json
+from drumflow_base.io import atomic_open, check_output_path, write_json
 from model.equations import flow_angle, flowing_layer_thickness, velocity_profile
 from model.errors import ParameterError, UsageError
 from model.paper import PAPER, PAPER_OMEGAS
@@ -108,6 +109,7 @@ def _positive(text):
 
 
 def _run_fit(args):
+    check_output_path(args.output)
     try:
         record = fit_profile_file(args.profiles, omega=args.omega, H=args.H, form=args.form, frame=args.frame,
                                   wall_margin=args.wall_margin, noise_floor=args.noise_floor)
@@ -149,6 +151,7 @@ def _run_paper_figure(args):
     import matplotlib
     from matplotlib.figure import Figure
 
+    check_output_path(args.output)
     rows = paper_figure_values(args.omega, args.form)
     g0, lam, H, p = PAPER["gamma0"], PAPER["lam"], PAPER["H"], PAPER["p"]
     phi_M = math.radians(PAPER["phi_M_deg"])

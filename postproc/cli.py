@@ -14,8 +14,9 @@ two coordinates across the axis, m), ``--axis``, ``--thickness`` (m),
 positive counter-clockwise about +axis) and ``--timestep`` (s).
 
 A bad input (a corrupt or truncated dump, a changing atom count, a dump
-without velocities, an empty strip, no surface found, bad geometry) is one
-line on stderr naming the file and frame, exit status 2, and nothing is
+without velocities, an empty strip, no surface found, bad geometry, an
+output that cannot be written: a path under a regular file, a full disk) is
+one line on stderr naming the file and frame, exit status 2, and nothing is
 written. ``profiles`` writes the CSV and its sidecar JSON only once
 everything is computed, each atomically.
 """
@@ -30,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from drumflow_base.cli import run_cli
+from drumflow_base.io import check_output_path
 from postproc.dumps import READERS, expand_dump_paths, read_dumps, scan_dumps
 from postproc.errors import GeometryError, SettingsError
 from postproc.geometry import AXES, STANDARD_GRAVITY_SI, DrumGeometry
@@ -207,6 +209,8 @@ def _profiles(args) -> int:
     if out.suffix.lower() == ".json":
         msg = f"-o {out}: give the CSV path; the sidecar .json is written beside it"
         raise SettingsError(msg)
+    check_output_path(out)
+    check_output_path(out.with_suffix(".json"))
     settings = _settings(args)
     files, headers = _headers(args)
     geometry = _geometry(args, headers)
@@ -247,6 +251,7 @@ def _profiles(args) -> int:
 def _snapshot(args) -> int:
     from postproc.snapshot import plot_snapshot
 
+    check_output_path(args.output)
     settings = _settings(args)
     files, headers = _headers(args)
     geometry = _geometry(args, headers)

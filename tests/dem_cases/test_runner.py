@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from dem_cases import runner
@@ -16,6 +17,7 @@ from dem_cases.errors import RenderError, RunError
 from dem_cases.logs import LogParser
 from dem_cases.runner import (
     Progress,
+    broken_dumps,
     check_timestep,
     deck_fingerprint,
     fill_advice,
@@ -24,6 +26,7 @@ from dem_cases.runner import (
     read_run_folder,
     run_case,
     run_lock,
+    unlogged_steps,
 )
 from dem_cases.spec import builtin_scene, load_scene
 
@@ -295,6 +298,59 @@ def test_the_lock_is_taken_once_per_process(smoke_rundir):
         pass
     with run_lock(smoke_rundir):
         pass
+
+
+def test_thermo_lines_that_never_reached_the_log_are_found(tmp_path):
+    header = "Step Atoms KinEng bed_x bed_y wall_slip\n"
+    (tmp_path / "log.liggghts").write_text(header + "0 10 1.0 0.1 -0.1 0.9\n100 10 1.0 0.1 -0.1 0.9\n")
+    parser = LogParser()
+    for line in (header + "".join(f"{s} 10 1.0 0.1 -0.1 0.9\n" for s in (0, 100, 200, 300))).splitlines(True):
+        parser.feed(line)
+    assert unlogged_steps(tmp_path, parser.rows) == [200, 300]
+    assert unlogged_steps(tmp_path, parser.rows[:2]) == []
+
+
+def test_an_empty_restart_is_never_whole(tmp_path):
+    (tmp_path / "restart").mkdir()
+    (tmp_path / "restart" / "drum.100.restart").write_bytes(b"x")
+    (tmp_path / "restart" / "drum.200.restart").write_bytes(b"")  # what a full disk leaves
+    assert newest_complete_restart(tmp_path, last_logged_step=300)[0] == 100
+
+
+def _frames(rundir, kind, steps=(100, 200, 300), natoms=5):
+    from postproc.dumps import write_binary_dump, write_text_dump
+
+    rng = np.random.default_rng(7)
+    (rundir / "dumps").mkdir()
+    for step in steps:
+        writer, name = (write_binary_dump, f"drum.{step:010d}.bin") if kind == "binary" else \
+            (write_text_dump, f"drum.{step:010d}.lammpsdump")
+        extra = {"nchunk": 2} if kind == "binary" else {}
+        writer(rundir / "dumps" / name, step, np.arange(1, natoms + 1), rng.random((natoms, 3)),
+               rng.random((natoms, 3)), np.full(natoms, 0.0015), (0, 0, 0), (1, 1, 1), **extra)
+    pattern = "dumps/drum.*.bin" if kind == "binary" else "dumps/drum.*.lammpsdump"
+    return {"steps": {"fill": 100, "total": 300}, "dump_every_steps": 100, "particle_count": natoms,
+            "dump_pattern": pattern}
+
+
+@pytest.mark.parametrize("kind", ["text", "binary"])
+def test_dump_frames_cut_short_or_missing_are_found(tmp_path, kind):
+    derived = _frames(tmp_path, kind)
+    assert broken_dumps(tmp_path, derived) == []
+    frames = sorted((tmp_path / "dumps").iterdir())
+    whole = frames[1].read_bytes()
+    for cut in (1, len(whole) // 2, len(whole)):
+        frames[1].write_bytes(whole[:-cut])  # what a full disk leaves, down to an empty file
+        assert broken_dumps(tmp_path, derived) == [frames[1].name], cut
+    frames[1].write_bytes(whole)
+    frames[2].unlink()
+    assert broken_dumps(tmp_path, derived) == ["the frame of step 300 (missing)"]
+
+
+def test_a_frame_with_another_grain_count_is_not_whole(tmp_path):
+    derived = _frames(tmp_path, "binary")
+    assert broken_dumps(tmp_path, {**derived, "particle_count": 4}) == [
+        p.name for p in sorted((tmp_path / "dumps").iterdir())]
 
 
 def test_a_fill_within_tolerance_gets_no_advice():

@@ -196,3 +196,17 @@ def test_same_seed_reproduces_the_frames(killed_and_resumed, tmp_path):
     assert len(frames) >= 2
     for frame in frames:
         assert (tmp_path / "dumps" / frame.name).read_text() == frame.read_text(), frame.name
+
+
+def test_a_full_disk_is_one_line_and_leaves_no_restart_to_resume_from(small_tmpfs):
+    # 300 KiB: the smoke run needs some 1.3 MB of dumps, and LIGGGHTS writes on, exiting 0, when they do not fit.
+    rundir = small_tmpfs(300 * 1024) / "run"
+    render_deck(load_scene(builtin_scene("smoke")), rundir)
+    result = subprocess.run([sys.executable, "-m", "dem_cases", "run", str(rundir)],
+                            capture_output=True, text=True, timeout=300, check=False)
+    assert result.returncode == 2
+    [line] = [line for line in result.stderr.splitlines() if line.startswith("error:")]
+    assert result.stderr.endswith(line + "\n")
+    assert "LIGGGHTS could not write its output from step" in line and "a full disk?" in line
+    assert not (rundir / "diagnostics.json").exists()
+    assert restart_files(rundir) == []  # short restarts are never resumed from

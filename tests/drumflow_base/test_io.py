@@ -1,12 +1,15 @@
-"""drumflow_base.io: atomic output, a file appears whole or not at all."""
+"""drumflow_base.io: atomic output, a file appears whole or not at all, or is one clear error."""
 
+import errno
 import math
 import os
 import stat
+from pathlib import Path
 
 import pytest
 
-from drumflow_base.io import atomic_open, write_json
+from drumflow_base.errors import DrumflowError
+from drumflow_base.io import OutputError, atomic_open, check_output_path, write_json
 
 
 def test_a_failed_write_leaves_nothing(tmp_path):
@@ -15,7 +18,7 @@ def test_a_failed_write_leaves_nothing(tmp_path):
         handle.write("half a table")
         raise RuntimeError("killed")
     assert not target.exists()
-    assert list(target.parent.iterdir()) == []
+    assert list(tmp_path.iterdir()) == []  # not even the folder made for it
 
 
 def test_an_old_file_survives_a_failed_rewrite(tmp_path):
@@ -33,3 +36,62 @@ def test_files_get_the_mode_open_would_give(tmp_path):
     finally:
         os.umask(umask)
     assert stat.S_IMODE((tmp_path / "r.json").stat().st_mode) == 0o644
+
+
+def _unwritable(tmp_path: Path) -> list[Path]:
+    # The tests run as root, whom chmod does not stop: a path under a regular file, or in /proc, does.
+    (tmp_path / "a-file").write_text("x")
+    return [tmp_path / "a-file" / "result.json", tmp_path / "a-file" / "deeper" / "result.json",
+            Path("/proc/drumflow-no-such/result.json"), tmp_path]
+
+
+@pytest.mark.parametrize("which", range(4))
+def test_an_unwritable_path_is_one_clear_error_and_nothing_written(tmp_path, which):
+    target = _unwritable(tmp_path)[which]
+    before = sorted(tmp_path.rglob("*"))
+    with pytest.raises(OutputError) as error:
+        write_json(target, {"a": 1})
+    message = str(error.value)
+    assert message.startswith(f"{target}: cannot write (") and "\n" not in message
+    assert isinstance(error.value, DrumflowError) and isinstance(error.value, OSError)
+    assert sorted(tmp_path.rglob("*")) == before
+    if which != 2:  # /proc looks writable until a file is made in it
+        with pytest.raises(OutputError, match=rf"^{target}: cannot write"):
+            check_output_path(target)
+
+
+def test_a_writable_path_passes_the_early_check(tmp_path):
+    check_output_path(tmp_path / "new" / "folder" / "result.json")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_full_disk_is_one_clear_error_and_leaves_no_partial_file(small_tmpfs):
+    disk = small_tmpfs(64 * 1024)
+    (disk / "old.json").write_text('{"kept": true}\n')
+    for target, size in ((disk / "result.bin", 200_000), (disk / "new" / "result.bin", 200_000),
+                         (disk / "old.json", 200_000), (disk / "small.bin", 62_000)):
+        with pytest.raises(OutputError, match=rf"^{target}: cannot write \(No space left on device\)$") as error:
+            with atomic_open(target, "wb") as handle:
+                for _ in range(size // 1000):
+                    handle.write(b"x" * 1000)
+        assert error.value.errno == errno.ENOSPC
+        assert sorted(p.name for p in disk.rglob("*")) == ["old.json"], "a partial file or folder was left"
+    assert (disk / "old.json").read_text() == '{"kept": true}\n'
+
+
+def test_an_error_inside_the_block_that_is_not_the_outputs_keeps_its_type(tmp_path):
+    with pytest.raises(FileNotFoundError), atomic_open(tmp_path / "out.txt") as handle:
+        handle.write((tmp_path / "no-such-input").read_text())
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_read_only_file_system_is_refused_early_and_on_write(small_tmpfs):
+    import subprocess
+
+    disk = small_tmpfs(64 * 1024)
+    subprocess.run(["mount", "-o", "remount,ro", str(disk)], check=True)
+    target = disk / "sub" / "result.json"
+    with pytest.raises(OutputError, match=r"cannot write \(.* is on a read-only file system\)"):
+        check_output_path(target)
+    with pytest.raises(OutputError, match=r"cannot write \(Read-only file system\)"):
+        write_json(target, [])

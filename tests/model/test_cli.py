@@ -5,6 +5,7 @@ import math
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -298,3 +299,32 @@ def test_a_profile_too_short_to_fit_writes_a_failed_record_and_exits_1(tmp_path,
     assert status == 1 and "failed" in stdout
     assert record["status"] == "failed" and record["fit"] is None
     assert re.search(r"\d row\(s\) to fit, a fit needs 6", record["reason"]), record["reason"]
+
+
+@pytest.mark.parametrize("command", ["fit", "paper-figure"])
+def test_an_unwritable_output_is_one_line_and_nothing_written(tmp_path, capsys, command):
+    # The tests run as root, whom chmod does not stop: a path under a regular file, or in /proc, does.
+    inputs = tmp_path / "in"
+    inputs.mkdir()
+    csv = _write_profiles(inputs / "p.csv")
+    (tmp_path / "a-file").write_text("x")
+    before = sorted(tmp_path.rglob("*"))
+    for out in (tmp_path / "a-file" / "fit.json", tmp_path / "a-file" / "sub" / "fit.json",
+                Path("/proc/drumflow-no-such/fit.json")):
+        argv = ["fit", str(csv), "-o", str(out)] if command == "fit" else ["paper-figure", "-o", str(out)]
+        status, stdout, stderr = _run(argv, capsys)
+        assert status == 2 and stdout == ""
+        assert stderr.startswith(f"error: {out}: cannot write (") and stderr.count("\n") == 1, stderr
+        assert sorted(tmp_path.rglob("*")) == before
+
+
+def test_fit_on_a_full_disk_is_one_line_and_leaves_no_partial_file(tmp_path, capsys, small_tmpfs):
+    csv = _write_profiles(tmp_path / "p.csv")
+    disk = small_tmpfs(64 * 1024)
+    (disk / "filler").write_bytes(b"\0" * 64 * 1024)
+    out = disk / "fits" / "fit.json"
+    done = subprocess.run([sys.executable, "-m", "model", "fit", str(csv), "-o", str(out)],
+                          capture_output=True, text=True, check=False)
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr == f"error: {out}: cannot write (No space left on device)\n"
+    assert sorted(p.name for p in disk.iterdir()) == ["filler"]

@@ -4,6 +4,7 @@ import json
 import shutil
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -208,3 +209,53 @@ def test_module_entry_point(small_run, tmp_path):
     assert done.returncode == 2
     assert done.stderr.strip().startswith("error: ") and "no such dump file" in done.stderr
     assert "Traceback" not in done.stderr
+
+
+def _pages(size: int) -> int:
+    return -(-size // 4096)
+
+
+@pytest.mark.parametrize("command", ["profiles", "snapshot"])
+def test_an_unwritable_output_is_one_line_and_nothing_written(small_run, tmp_path, capsys, command):
+    # The tests run as root, whom chmod does not stop: a path under a regular file, or in /proc, does.
+    (tmp_path / "a-file").write_text("x")
+    name = "p.csv" if command == "profiles" else "s.png"
+    for out in (tmp_path / "a-file" / name, tmp_path / "a-file" / "sub" / name, Path("/proc/drumflow-no-such") / name):
+        assert cli([command, str(small_run / "dumps"), "-o", str(out), "--scene", str(small_run)]) == 2
+        err = capsys.readouterr().err
+        named = {out, out.with_suffix(".json")}  # profiles writes the sidecar first
+        assert err.split(": cannot write (")[0] in {f"error: {path}" for path in named} and err.count("\n") == 1, err
+        assert sorted(p.name for p in tmp_path.rglob("*")) == ["a-file"]
+
+
+def test_an_unwritable_output_is_one_line_from_the_module_too(small_run, tmp_path):
+    out = Path("/proc/drumflow-no-such/p.csv")  # passes the early check: fails only when written
+    done = subprocess.run([sys.executable, "-m", "postproc", "profiles", str(small_run / "dumps"), "-o", str(out),
+                           "--scene", str(small_run), "-q"], capture_output=True, text=True, check=False)
+    assert done.returncode == 2 and done.stderr.count("\n") == 1 and "cannot write" in done.stderr, done.stderr
+
+
+def test_profiles_on_a_full_disk_are_one_line_and_leave_no_partial_file(small_run, tmp_path, capsys, small_tmpfs):
+    args = [str(small_run / "dumps"), "--scene", str(small_run), "-q"]
+    assert cli(["profiles", *args, "-o", str(tmp_path / "p.csv")]) == 0
+    sidecar_pages = _pages((tmp_path / "p.json").stat().st_size)
+    disk = small_tmpfs(64 * 1024)
+    # Room for nothing, then room for the sidecar but not the CSV (written second, so the sidecar goes again).
+    for free_pages in (0, sidecar_pages):
+        for old in disk.iterdir():
+            old.unlink()
+        (disk / "filler").write_bytes(b"\0" * 4096 * (16 - free_pages))
+        out = disk / "p.csv"
+        assert cli(["profiles", *args, "-o", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert err in (f"error: {out}: cannot write (No space left on device)\n",
+                       f"error: {out.with_suffix('.json')}: cannot write (No space left on device)\n"), err
+        assert sorted(p.name for p in disk.iterdir()) == ["filler"]
+
+
+def test_a_snapshot_on_a_full_disk_is_one_line_and_leaves_no_partial_file(small_run, capsys, small_tmpfs):
+    disk = small_tmpfs(64 * 1024)  # the picture is some 230 kB
+    out = disk / "pictures" / "s.png"
+    assert cli(["snapshot", str(small_run / "dumps"), "-o", str(out), "--scene", str(small_run)]) == 2
+    assert capsys.readouterr().err == f"error: {out}: cannot write (No space left on device)\n"
+    assert list(disk.iterdir()) == []
