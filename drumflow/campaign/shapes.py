@@ -34,7 +34,7 @@ from drumflow.campaign.statistics import Estimate, birge_scale, chi2_pvalue, wei
 from model import select_fit_rows
 from model.regimes import SIGNIFICANCE
 
-__all__ = ["NU_C", "NU_L", "compare_forms", "measure_case"]
+__all__ = ["NU_C", "NU_L", "compare_forms", "measure_case", "relative_curvature"]
 
 NU_C = 0.64
 """The random close packing nu_c* of the paper, the bed's plateau (Eq. 10 with nu_0 = nu_c*)."""
@@ -50,7 +50,7 @@ def _spread(values) -> float:
     return 0.5 * (max(finite) - min(finite)) if len(finite) > 1 else 0.0
 
 
-def _relative_curvature(z, y, err):
+def relative_curvature(z, y, err):
     """2 c dz / b of a weighted quadratic y = a + b (z - zm) + c (z - zm)^2, with its error and the line's chi^2.
 
     Returns (value, stat_err, p_line, chi2_quadratic, dof_quadratic) or None.
@@ -166,7 +166,7 @@ def measure_case(record: dict, table) -> dict:
     out["H_over_R"] = None if not record.get("H") else float(record["H"]) / R
 
     # the flowing layer: line against quadratic, and its slope
-    res, _ = _measure_windowed(z, v, e, _windows(*layer, 0.5 * m), _relative_curvature)
+    res, _ = _measure_windowed(z, v, e, _windows(*layer, 0.5 * m), relative_curvature)
     if res is None:
         out["layer_curvature"] = None
         out["layer_curvature_reason"] = f"fewer than {MIN_SHAPE_POINTS} rows in the layer window {layer}"
@@ -187,7 +187,7 @@ def measure_case(record: dict, table) -> dict:
         deepest = np.sort(z[creep_rows])
         windows = [creep, (creep[0], creep[1] - 0.5 * m), (creep[0], creep[1] + 0.5 * m)]
         windows += [(deepest[k], creep[1]) for k in (1, 2) if deepest.size > k + MIN_SHAPE_POINTS]
-        res, _ = _measure_windowed(zc, lnv, lne, windows, _relative_curvature)
+        res, _ = _measure_windowed(zc, lnv, lne, windows, relative_curvature)
         if res is None:
             out["creep_curvature"] = None
             out["creep_reason"] = f"fewer than {MIN_SHAPE_POINTS} creep rows"

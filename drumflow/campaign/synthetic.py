@@ -14,17 +14,20 @@ Units are the packages': lengths in d, rates in sqrt(g/d), velocities in sqrt(g 
 
 import json
 import math
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
+from drumflow.campaign import judge
 from drumflow.campaign.judge import write_case_table
 from drumflow_base.io import atomic_open
 from drumflow_base.profile_table import PROFILE_COLUMNS
 from model import velocity_profile
 
-__all__ = ["Truth", "write_synthetic_campaign"]
+__all__ = ["COVERAGE_MEASURES", "Truth", "interval_coverage", "write_synthetic_campaign"]
 
 
 @dataclass(frozen=True)
@@ -140,3 +143,34 @@ def write_synthetic_campaign(folder, cases, truth: Truth = Truth(), seed: int = 
     path = folder / "cases.csv"
     write_case_table(path, rows)
     return path
+
+
+COVERAGE_MEASURES = {"layer_curvature": 0.0, "creep_curvature": 0.0, "creep_length_ratio": 1.0, "layer_slope": None}
+
+
+def interval_coverage(n: int, truth: Truth = Truth(), seed0: int = 0) -> pd.DataFrame:
+    """How often the per-case 95% intervals of the judge cover the truth, over `n` model-true synthetic cases.
+
+    One row per measure of :data:`COVERAGE_MEASURES` (truth: 0 for the curvatures, 1 for the creep
+    length over lambda/2, the true gamma0 for the layer slope): cases measured, the fraction covered
+    at 68% and 95%, and the median 95% half-width.
+    """
+    hits = {name: [] for name in COVERAGE_MEASURES}
+    for i in range(n):
+        with tempfile.TemporaryDirectory(prefix="drumflow-coverage-") as tmp:
+            path = write_synthetic_campaign(Path(tmp), [{"omega": 0.02, "H": 20.0}], truth, seed=seed0 + i)
+            case = judge.prepare_case(judge.read_case_table(path)[0], wall_margin=1.5, settings=judge.Settings())
+        for name, target in COVERAGE_MEASURES.items():
+            item = case["shapes"].get(name)
+            if item is None:
+                continue
+            target = truth.gamma0 if target is None else target
+            err = float(np.hypot(item["stat_err"], item["sys_err"]))
+            hits[name].append((abs(item["value"] - target) / err if err > 0 else np.inf, 1.96 * err))
+    rows = []
+    for name, values in hits.items():
+        pulls = np.array([p for p, _ in values])
+        rows.append({"measure": name, "cases": len(values), "covered_68": float(np.mean(pulls <= 1.0)),
+                     "covered_95": float(np.mean(pulls <= 1.96)),
+                     "median_half_width_95": float(np.median([w for _, w in values]))})
+    return pd.DataFrame(rows)
