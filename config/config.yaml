@@ -35,6 +35,12 @@ coarse_grain:
   kernel_width: 0.5         # d
   z_top: 0.0                # bins below the free surface only
 
+# The same runs coarse-grained with other analysis choices: half the spread of
+# each verdict's measured quantity over them joins its systematic error.
+analysis_variants:
+  gaussian_kernel: {kernel: gaussian}
+  mean_surface: {surface_reference: mean}
+
 fit:
   form: asymptotic          # the paper's Eq. 11
   wall_margin: 1.5          # d

@@ -38,6 +38,12 @@ coarse_grain:
   kernel_width: 0.5
   z_top: 0.0
 
+# The same runs coarse-grained with other analysis choices: half the spread of
+# each verdict's measured quantity over them joins its systematic error.
+analysis_variants:
+  gaussian_kernel: {kernel: gaussian}
+  mean_surface: {surface_reference: mean}
+
 fit:
   form: asymptotic
   wall_margin: 1.5

@@ -95,6 +95,27 @@ properties:
         type: number
         minimum: 0
 
+  analysis_variants:
+    description: >
+      the same runs coarse-grained again with other analysis choices, by
+      name; half the spread of every quantity a verdict measures over them
+      joins its systematic error (docs/verdicts.md)
+    type: object
+    propertyNames:
+      pattern: "^[a-z][a-z0-9_]*$"
+    additionalProperties:
+      description: coarse_grain settings that this variant changes
+      type: object
+      minProperties: 1
+      additionalProperties: false
+      properties:
+        strip_half_width: {type: number, exclusiveMinimum: 0}
+        kernel: {enum: [heaviside, gaussian]}
+        kernel_width: {type: number, exclusiveMinimum: 0}
+        wall_clearance: {type: number, minimum: 0}
+        surface_reference: {enum: [frame, mean]}
+        rotation_fit: {enum: [torque, normal]}
+
   fit:
     type: object
     additionalProperties: false

@@ -20,7 +20,10 @@ One row per case:
   sidecar (the sidecar may be missing when they are given); ``cpu_s`` and
   ``average_fraction`` (the CPU seconds of the case's DEM run and the share
   of its steps spent averaging), from which an inconclusive verdict prices
-  the campaign that would decide it.
+  the campaign that would decide it; ``variants``: profile CSVs of the same
+  run coarse-grained with other analysis choices (another kernel, another
+  surface reference), separated by ``;``: half the spread of every measured
+  quantity over them is added to its systematic error.
 
 Each case is fitted in both forms (:func:`model.fit_profile_file`), its
 shapes are measured (:mod:`drumflow.campaign.shapes`), its preconditions
@@ -48,7 +51,7 @@ __all__ = ["CASE_COLUMNS", "judge_campaign", "judge_campaign_file", "prepare_cas
 
 REQUIRED = ("case", "profiles", "omega", "H")
 OPTIONAL = ("restitution", "series", "family", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s",
-            "average_fraction")
+            "average_fraction", "variants")
 CASE_COLUMNS = REQUIRED + OPTIONAL
 """The columns of a case table, the required first."""
 _NUMBERS = ("omega", "H", "restitution", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s", "average_fraction")
@@ -139,6 +142,8 @@ def read_case_table(path: str | Path) -> list[dict]:
             case[column] = value
         for column in ("series", "family"):
             case[column] = (row.get(column) or "").strip() or None
+        variants = [v.strip() for v in (row.get("variants") or "").split(";") if v.strip()]
+        case["variants"] = [str(path.parent / v) for v in variants] or None
         cases.append(case)
     return cases
 
@@ -150,7 +155,8 @@ def write_case_table(path: str | Path, cases: Sequence[Mapping]) -> None:
         writer = csv.DictWriter(handle, fieldnames=columns, lineterminator="\n")
         writer.writeheader()
         for case in cases:
-            writer.writerow({c: ("" if case.get(c) is None else case[c]) for c in columns})
+            writer.writerow({c: ("" if case.get(c) is None else
+                                 ";".join(case[c]) if isinstance(case[c], list | tuple) else case[c]) for c in columns})
 
 
 def _precondition(ok: bool, reason: str, **values) -> dict:
@@ -223,8 +229,66 @@ def prepare_case(row: Mapping, *, wall_margin: float, settings: Settings) -> dic
     shapes = measure_case(record, table)
     shapes["surface_shear"] = comparison
     case.update(record=record, full_record=full, shapes=shapes)
+    if row.get("variants"):
+        _add_analysis_spread(case, row["variants"], form=case["form_used"], kwargs=kwargs)
     case["preconditions"] = _preconditions(case, record, shapes, settings)
     return case
+
+
+SPREAD_MEASURES = ("layer_curvature", "creep_curvature", "creep_length_ratio", "layer_slope", "temperature_log_span")
+"""The shape measurements whose spread over a case's analysis variants joins their systematic error."""
+
+
+def _half_spread(values) -> float:
+    finite = [float(v) for v in values if v is not None and math.isfinite(v)]
+    return 0.5 * (max(finite) - min(finite)) if len(finite) > 1 else 0.0
+
+
+def _widen(item: dict, spread: float) -> None:
+    """Add `spread` to the systematic error of an estimate dict, in quadrature, and redo its interval."""
+    item["analysis_sys_err"] = spread
+    item["sys_err"] = math.hypot(item["sys_err"], spread)
+    half = 1.959963984540054 * math.hypot(item["stat_err"], item["sys_err"])
+    item["ci95"] = [item["value"] - half, item["value"] + half]
+
+
+def _add_analysis_spread(case: dict, variants: Sequence[str], *, form: str, kwargs: dict) -> None:
+    """The same case measured on its analysis variants: half their spread joins each systematic error.
+
+    Widens the shape measurements, the flow angle's error and the fitted R's
+    variance (for Eq. 17), and records what each variant gave.
+    """
+    seen = []
+    for path in variants:
+        table = read_profile_table(path, PROFILE_FIELDS)
+        record = fit_profile_file(path, form=form, **kwargs)
+        seen.append({"profiles": str(path), "status": record["status"], "record": record,
+                     "shapes": measure_case(record, table), "theta_deg": table.sidecar_number("theta_deg")})
+    shapes = case["shapes"]
+    for key in SPREAD_MEASURES:
+        if shapes.get(key) is not None:
+            _widen(shapes[key], _half_spread([shapes[key]["value"]] + [(v["shapes"].get(key) or {}).get("value")
+                                                                        for v in seen]))
+    nu = shapes.get("nu")
+    if nu is not None:
+        for key in ("transition_over_lambda", "bed_minus_nu_c"):
+            others = [((v["shapes"].get("nu") or {}).get(key) or {}).get("value") for v in seen]
+            _widen(nu[key], _half_spread([nu[key]["value"], *others]))
+    if case.get("theta_deg") is not None and case.get("theta_err_deg") is not None:
+        spread = _half_spread([case["theta_deg"]] + [v["theta_deg"] for v in seen])
+        case["theta_stat_err_deg"], case["theta_analysis_err_deg"] = case["theta_err_deg"], spread
+        case["theta_err_deg"] = math.hypot(case["theta_err_deg"], spread)
+    fit = case["record"].get("fit") or {}
+    if fit.get("R") is not None and fit.get("covariance") is not None:
+        spread = _half_spread([fit["R"]] + [((v["record"].get("fit") or {}).get("R")) for v in seen])
+        fit = {**fit, "R_err": math.hypot(fit["R_err"], spread), "R_analysis_err": spread}
+        i = fit["covariance_order"].index("R")
+        fit["covariance"] = [list(row) for row in fit["covariance"]]
+        fit["covariance"][i][i] += spread**2
+        case["record"] = {**case["record"], "fit": fit}
+    case["variants"] = [{"profiles": v["profiles"], "status": v["status"], "theta_deg": v["theta_deg"],
+                         **{key: (v["shapes"].get(key) or {}).get("value") for key in SPREAD_MEASURES},
+                         "R": ((v["record"].get("fit") or {}).get("R"))} for v in seen]
 
 
 def _case_row(case: dict) -> dict:
@@ -243,6 +307,7 @@ def _case_row(case: dict) -> dict:
         "decay_length": exponential.get("decay_length"), "decay_length_err": exponential.get("decay_length_err"),
         "creep_decades": exponential.get("decades"),
         "preconditions": case["preconditions"], "shapes": case["shapes"], "profiles": case["profiles"],
+        "variants": case.get("variants"), "theta_analysis_err_deg": case.get("theta_analysis_err_deg"),
     }
 
 

@@ -20,11 +20,13 @@ except DrumflowError as exc:
     raise WorkflowError(f"invalid campaign config: {exc}") from None
 
 CAMPAIGN = config["campaign"]["name"]
+VARIANTS = sorted(config.get("analysis_variants", {}))
 
 
 wildcard_constraints:
     case="|".join(re.escape(name) for name in CASES),
     campaign=re.escape(CAMPAIGN),
+    variant="|".join(re.escape(name) for name in VARIANTS) or "no-variant",
 
 
 def case_scene_file(wildcards):
@@ -40,6 +42,11 @@ def case_overrides(wildcards):
 def case_omega(wildcards):
     """The case's nominal rotation rate, in sqrt(g/d)."""
     return CASES[wildcards.case].omega
+
+
+def variant_settings(wildcards):
+    """The coarse-graining settings of one analysis variant: the config's, with the variant's changes."""
+    return {**config["coarse_grain"], **config["analysis_variants"][wildcards.variant]}
 
 
 def case_table():

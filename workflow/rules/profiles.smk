@@ -24,6 +24,31 @@ rule coarse_grain_profiles:
         "../scripts/coarse_grain_profiles.py"
 
 
+# The same run coarse-grained with another analysis choice (config
+# analysis_variants: another kernel, another surface reference); the judge
+# adds half the spread of every measured quantity over them to its
+# systematic error.
+rule coarse_grain_variant:
+    input:
+        diagnostics=rules.run_liggghts.output.diagnostics,
+        scene=rules.render_deck.output.scene,
+    output:
+        profiles="results/coarse_grain_variant/{case}/{variant}/profiles.csv",
+        sidecar="results/coarse_grain_variant/{case}/{variant}/profiles.json",
+    log:
+        "logs/coarse_grain_variant/{case}/{variant}.log",
+    benchmark:
+        "results/benchmarks/coarse_grain_variant/{case}/{variant}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=60,
+    params:
+        settings=variant_settings,
+    script:
+        "../scripts/coarse_grain_profiles.py"
+
+
 rule draw_drum:
     input:
         diagnostics=rules.run_liggghts.output.diagnostics,

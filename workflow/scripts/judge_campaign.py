@@ -13,7 +13,9 @@ out = os.path.dirname(snakemake.output.cases)
 rows = []
 for case, profiles, run in zip(snakemake.params.cases, snakemake.input.profiles, snakemake.input.runs, strict=True):
     cpu = pd.read_csv(run, sep="\t")["cpu_time"].iloc[-1]
-    rows.append({**case, "profiles": os.path.relpath(profiles, out), "cpu_s": float(cpu)})
+    variants = [os.path.relpath(v, out) for v in snakemake.input.variants
+                if os.path.basename(os.path.dirname(os.path.dirname(v))) == case["case"]]
+    rows.append({**case, "profiles": os.path.relpath(profiles, out), "cpu_s": float(cpu), "variants": variants or None})
 write_case_table(snakemake.output.cases, rows)
 result = judge_campaign_file(snakemake.output.cases, out, wall_margin=snakemake.params.wall_margin,
                              settings=Settings.from_config(snakemake.params.verdicts))

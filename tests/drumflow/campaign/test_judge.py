@@ -95,3 +95,29 @@ def test_a_family_is_the_scene_apart_from_omega_H_restitution_seed_and_numerics(
 
 def test_the_case_table_columns_are_the_documented_ones():
     assert CASE_COLUMNS[:4] == ("case", "profiles", "omega", "H")
+
+
+def test_the_spread_over_analysis_variants_joins_the_systematic_error(tmp_path):
+    """A variant whose theta and layer differ widens the intervals that rest on them."""
+    cases = [{"omega": w, "H": 20.0} for w in (0.01, 0.02, 0.03)]
+    nominal = write_synthetic_campaign(tmp_path / "nominal", cases, Truth(), seed=31)
+    other = write_synthetic_campaign(tmp_path / "other", cases, Truth(gamma0=0.6, phi_M_deg=35.0), seed=32)
+    rows = read_case_table(nominal)
+    variants = {r["case"]: r["profiles"] for r in read_case_table(other)}
+    with_variants = [{**r, "variants": [variants[r["case"]]]} for r in rows]
+    path = tmp_path / "with_variants.csv"
+    write_case_table(path, with_variants)
+    assert "variants" in path.read_text().splitlines()[0]
+    plain = {c["case"]: c for c in json.loads((_judge(nominal, tmp_path / "a")).read_text())["cases"]}
+    widened = {c["case"]: c for c in json.loads((_judge(path, tmp_path / "b")).read_text())["cases"]}
+    for name, case in widened.items():
+        slope = case["shapes"]["layer_slope"]
+        assert slope["analysis_sys_err"] > 0.01  # gamma0 0.55 against 0.6: half the spread is 0.025
+        assert slope["sys_err"] > plain[name]["shapes"]["layer_slope"]["sys_err"]
+        assert case["theta_analysis_err_deg"] > 0.3
+        assert [v["profiles"] for v in case["variants"]] == [str(tmp_path / "other" / variants[name])]
+
+
+def _judge(table, out):
+    assert main(["judge", str(table), "-o", str(out)]) == 0
+    return out / "campaign.json"
