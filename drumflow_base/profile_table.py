@@ -95,6 +95,12 @@ def sidecar_path(csv_path: str | Path) -> Path:
     return Path(csv_path).with_suffix(".json")
 
 
+def _refuse_constant(name: str):
+    """json's hook for NaN, Infinity and -Infinity: refuse them."""
+    msg = f"{name} is not a JSON number"
+    raise ValueError(msg)
+
+
 def _read_sidecar(path: Path, required: bool) -> tuple[dict, Path | None]:
     if not path.is_file():
         if required:
@@ -102,9 +108,12 @@ def _read_sidecar(path: Path, required: bool) -> tuple[dict, Path | None]:
             raise ProfileFormatError(msg)
         return {}, None
     try:
-        data = json.loads(path.read_text())
+        data = json.loads(path.read_text(), parse_constant=_refuse_constant)
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         msg = f"{path}: not readable as JSON ({exc})"
+        raise ProfileFormatError(msg) from None
+    except ValueError as exc:  # NaN or Infinity, which JSON does not have and postproc never writes
+        msg = f"{path}: not strict JSON ({exc})"
         raise ProfileFormatError(msg) from None
     if not isinstance(data, dict):
         msg = f"{path}: expected a JSON object, got {type(data).__name__}"
@@ -163,7 +172,8 @@ def read_profile_table(path: str | Path, columns: Sequence[str] = PROFILE_COLUMN
     header = [name.strip() for name in rows[0]]
     missing = [name for name in wanted if name not in header]
     if missing:
-        msg = f"{path}: missing column {missing[0]!r} (found: {', '.join(header)})"
+        found = ", ".join(name if name.isprintable() else repr(name) for name in header)
+        msg = f"{path}: missing column {missing[0]!r} (found: {found})"
         raise ProfileFormatError(msg)
     body = rows[1:]
     if not body:

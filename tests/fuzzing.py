@@ -32,8 +32,9 @@ FUZZ = settings(max_examples=EXAMPLES, deadline=None, suppress_health_check=[Hea
 """The bound of every fuzz test: :data:`EXAMPLES` examples, no per-example deadline."""
 
 ODD_TOKENS = ("nan", "NaN", "inf", "-inf", "1e999", "-1e999", "", "abc", "0x1F", "1,5", "--1", "1e", "True", "null",
-              "9" * 40, "-0", "0", "\x00", "\xff", "é", "1 2")
-"""Field values of the wrong type or out of every range: non-finite, overflowing, empty, not a number."""
+              "9" * 40, "-0", "0", "\x00", "\xff", "é", "1 2", "a\x0bb", "a\x1cb", "a\u2028b", "a\rb", "a\x85b")
+"""Field values of the wrong type or out of every range: non-finite, overflowing, empty, not a number, and
+characters that end a line for Python's ``str.splitlines`` (a message quoting them raw is no longer one line)."""
 
 
 @st.composite
