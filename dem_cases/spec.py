@@ -291,7 +291,7 @@ def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
 def _describe(error: dict) -> str:
     """One line for one pydantic error: the field, the value received and what is allowed."""
     loc = tuple(error["loc"])
-    field = ".".join(str(part) for part in loc) or "(top level)"
+    field = ".".join(str(part) if str(part).isprintable() else repr(part) for part in loc) or "(top level)"
     kind = error["type"]
     if kind == "missing":
         return f"{field}: required field is missing"
@@ -351,15 +351,17 @@ def load_scene(path: str | Path) -> Scene:
     """
     path = Path(path)
     try:
-        text = path.read_text()
+        text = path.read_text(encoding="utf-8")
     except OSError as exc:
         raise SceneError(f"{path}: cannot read scene file ({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise SceneError(f"{path}: not a text file in UTF-8 (byte {exc.start}: {exc.reason})") from None
     try:
         data = yaml.load(text, Loader=_SceneLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())  # one line, as every refusal
         raise SceneError(f"{path}{where}: YAML syntax error: {problem}") from None
     return parse_scene(data, source=str(path))
 

@@ -5,11 +5,21 @@ import subprocess
 import sys
 
 import pytest
+import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from numpy.testing import assert_allclose
 
 from dem_cases import physics
 from dem_cases.errors import SceneError
 from dem_cases.spec import builtin_scene, load_scene, parse_scene
+from drumflow_base.errors import DrumflowError
+from tests.fuzzing import EXAMPLES, FUZZ, assert_refused, damaged_bytes, retyped_fields, retyped_value, run_in_process
+
+
+FUZZ_SCENE_TEXT = builtin_scene("smoke").read_bytes()
+FUZZ_SCENE_DATA = yaml.safe_load(FUZZ_SCENE_TEXT.decode().replace("5.0e6", "5.0e+6"))
+"""The smoke scene as a file and as data: the valid inputs that the fuzz tests damage."""
 
 
 def run_cli(*args):
@@ -118,6 +128,22 @@ def test_missing_file(tmp_path):
         load_scene(tmp_path / "nope.yaml")
 
 
+@pytest.mark.parametrize(("raw", "words"), [
+    (b"\x80drum: {}\n", ["not a text file in UTF-8 (byte 0: invalid start byte)"]),
+    (b"drum:\x00 {}\n", ["YAML syntax error: unacceptable character #x0000"]),
+    (FUZZ_SCENE_TEXT + b'"\\r": 1\n', ["'\\r': unknown key"]),
+], ids=["not-utf8", "nul", "carriage-return-key"])
+def test_what_fuzzing_found_is_one_line(tmp_path, raw, words):
+    """Found by fuzzing: a UnicodeDecodeError, a YAML error over two lines, a raw line break in a field name."""
+    path = tmp_path / "scene.yaml"
+    path.write_bytes(raw)
+    with pytest.raises(SceneError) as info:
+        load_scene(path)
+    assert len(str(info.value).splitlines()) == 1, repr(str(info.value))
+    for word in words:
+        assert word in str(info.value)
+
+
 @pytest.mark.parametrize(
     ("field", "value"),
     [("drum.radius", -1.0), ("numerics.timestep_fraction", 0.9), ("drum.thickness", "wide")],
@@ -168,3 +194,60 @@ def test_a_scene_counts_its_grains_with_its_packing():
     expected = 0.517 * 2.33 * (0.5 * math.pi * 400 - 0.215 * math.pi * 20) * 6 / math.pi
     assert scene.packing_fraction == physics.PACKING_BETWEEN_WALLS
     assert scene.particle_count == round(expected)
+
+
+# -- fuzzing: a damaged scene file is read or refused with a SceneError, never anything else -----------------
+
+
+
+def _damaged_scene(data) -> bytes:
+    """The smoke scene with its bytes damaged, a field re-typed in the text, or a value re-typed in the data."""
+    part = data.draw(st.sampled_from(("bytes", "fields", "value")))
+    if part == "bytes":
+        return data.draw(damaged_bytes(FUZZ_SCENE_TEXT))
+    if part == "fields":
+        return data.draw(retyped_fields(FUZZ_SCENE_TEXT))
+    return yaml.safe_dump(data.draw(retyped_value(FUZZ_SCENE_DATA)), allow_unicode=True).encode("utf-8", "surrogatepass")
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_a_damaged_scene_is_loaded_and_planned_or_refused(data):
+    import tempfile
+    from pathlib import Path
+
+    from dem_cases.schedule import plan_schedule
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "scene.yaml"
+        path.write_bytes(_damaged_scene(data))
+        try:
+            scene = load_scene(path)
+            schedule = plan_schedule(scene)
+        except SceneError as exc:
+            assert len(str(exc).splitlines()) == 1, repr(str(exc))
+            return
+        except DrumflowError as exc:  # plan_schedule's own refusals
+            assert len(str(exc).splitlines()) == 1, repr(str(exc))
+            return
+    assert schedule.total > 0 and scene.particle_count > 0
+
+
+@settings(FUZZ, max_examples=max(1, EXAMPLES // 2))
+@given(data=st.data())
+def test_fuzz_python_dash_m_dem_cases_render_renders_or_refuses_in_one_line(data):
+    import tempfile
+    from pathlib import Path
+
+    from dem_cases.cli import main
+    from drumflow_base.cli import run_cli as run_in_cli
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "scene.yaml"
+        path.write_bytes(_damaged_scene(data))
+        out = Path(folder) / "run"
+        status, stdout, stderr = run_in_process(lambda argv: run_in_cli(main, argv), ["render", str(path), "-o", str(out)])
+        if status == 0:
+            assert (out / "scene.json").is_file() and (out / "in.drum").is_file()
+        else:
+            assert_refused(status, stdout, stderr, outputs=(out,))
