@@ -12,7 +12,7 @@ CONFIG ?= config/config.yaml
 REPORT ?= results/report.html
 CASE   ?= demo_h20_omega0.02
 
-.PHONY: demo test test-fast smoke lint fmt report report-check slurm-test chromium bench liggghts install clean
+.PHONY: demo test test-fast test-packages smoke lint fmt report report-check slurm-test chromium bench liggghts install clean
 
 # The default campaign (config/config.yaml), then its report.
 demo: $(STAMP)
@@ -32,9 +32,16 @@ report: $(STAMP)
 report-check: $(STAMP) chromium
 	$(BIN)/python -m drumflow.report check $(REPORT) --case $(CASE) --screenshots results
 
+# Debian's chromium and its WebDriver (built from the same source, so their versions match), for Selenium.
 chromium:
-	@command -v chromium >/dev/null 2>&1 || { apt-get update && \
-	    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium ; }
+	@command -v chromium >/dev/null 2>&1 && command -v chromedriver >/dev/null 2>&1 || { apt-get update && \
+	    DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends chromium chromium-driver ; }
+
+# What the tests need from Debian, with one apt-get update: LIGGGHTS and MPI, chromium and chromium-driver.
+test-packages:
+	@missing=; for c in liggghts mpirun chromium chromedriver; do command -v $$c >/dev/null 2>&1 || missing=$$c; done; \
+	[ -z "$$missing" ] || { apt-get update && DEBIAN_FRONTEND=noninteractive apt-get install -y --no-install-recommends \
+	    liggghts openmpi-bin chromium chromium-driver ; }
 
 # The smoke campaign through snakemake --executor slurm on a one-node SLURM on localhost.
 slurm-test: $(STAMP)
@@ -48,7 +55,7 @@ lint: $(STAMP)
 fmt: $(STAMP)
 	$(BIN)/snakefmt Snakefile workflow/
 
-test: $(STAMP)
+test: test-packages $(STAMP)
 	$(BIN)/python -m pytest
 
 test-fast: $(STAMP)

@@ -1,14 +1,28 @@
 r"""The report checked in a browser: headless Chromium opens it, clicks through it and keeps screenshots.
 
 ``python -m drumflow.report check REPORT.html --case CASE --screenshots DIR``.
+
+Chromium is driven through Selenium and Debian's ``chromium-driver`` (the
+W3C WebDriver protocol; Debian builds chromedriver from the same source as
+its chromium, so the two always match). The check clicks Cases > CASE >
+velocity profile and diagnostics, then Campaign > verdicts, fitted
+parameters, theta and cost, waits for each view's embedded figure or table,
+and saves ``report-<view>.png``. Every failure, Chromium dying at start-up
+included, is a :class:`ReportCheckError`: one line and exit 2 on the
+command line.
 """
 
 import json
+import shutil
+import tempfile
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 from drumflow_base.cli import ArgumentParser, run_cli
 from drumflow_base.errors import DrumflowError
-from drumflow_base.io import atomic_open
+from drumflow_base.io import atomic_open, check_output_path
 
 __all__ = ["ReportCheckError", "check_report", "main"]
 
@@ -22,8 +36,20 @@ CHROMIUM_FLAGS = (
     "--disable-component-update",
     "--disable-sync",
     "--hide-scrollbars",
+    "--force-device-scale-factor=1",
+    "--window-size=1400,1000",
 )
 """Headless Chromium as root on a machine without network: the background-networking flags keep it quiet."""
+
+VIEWS = (
+    ("case", ("Cases", "{case}"), "velocity profile", "images"),
+    ("case-diagnostics", ("Cases", "{case}"), "diagnostics", "frames"),
+    ("campaign-verdicts", ("Campaign",), "verdicts on the model's claims", "frames"),
+    ("campaign-parameters", ("Campaign",), "fitted parameters", "frames"),
+    ("campaign-theta", ("Campaign",), "theta against Omega (Eq. 14)", "images"),
+    ("campaign-cost", ("Campaign",), "CPU seconds per rule", "frames"),
+)
+"""Each view: its screenshot name, the menu path, the result to open, and what it must show."""
 
 _CLICK_JS = r"""
 window.__drumflow = {
@@ -53,103 +79,95 @@ window.__drumflow = {
     return {images, frames, text: document.body.innerText.slice(0, 4000)};
   },
 };
-true
 """
 
 
 class ReportCheckError(DrumflowError):
-    """The report did not show what it should, in the browser."""
+    """The report did not show what it should, in the browser, or the browser would not run."""
 
 
-class _DevTools:
-    """A minimal Chrome DevTools Protocol client over ``--remote-debugging-pipe`` (no extra packages)."""
+def _first_line(exc: Exception) -> str:
+    text = getattr(exc, "msg", None) or str(exc) or type(exc).__name__
+    return text.strip().splitlines()[0].split("; For documentation on this error")[0]
 
-    def __init__(self, chromium: str, user_data_dir: Path, timeout: float = 60.0):
-        import os
-        import subprocess
 
-        to_read, self._to_write = os.pipe()
-        self._from_read, from_write = os.pipe()
+@contextmanager
+def headless_chromium(chromium: str = "chromium", chromedriver: str = "chromedriver") -> Iterator:
+    """A Selenium WebDriver on headless Chromium with a new, empty profile, quit on leaving.
 
-        def wire():  # pragma: no cover - runs in the child
-            os.dup2(to_read, 3)
-            os.dup2(from_write, 4)
+    Parameters
+    ----------
+    chromium, chromedriver : str
+        The browser and its driver: names on PATH or paths.
 
-        self.process = subprocess.Popen(
-            [chromium, *CHROMIUM_FLAGS, "--remote-debugging-pipe", f"--user-data-dir={user_data_dir}",
-             "--window-size=1400,1000", "about:blank"],
-            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-            preexec_fn=wire, pass_fds=(3, 4), close_fds=True)
-        os.close(to_read)
-        os.close(from_write)
-        self.timeout = timeout
-        self._buffer = b""
-        self._next = 0
-        self.session = None
+    Yields
+    ------
+    selenium.webdriver.Chrome
 
-    def call(self, method: str, session: bool = True, **params):
-        import os
-        import select
-        import time
+    Raises
+    ------
+    ReportCheckError
+        If either is missing, or Chromium does not start or dies while in use.
+    """
+    from selenium import webdriver
+    from selenium.common.exceptions import WebDriverException
 
-        self._next += 1
-        message = {"id": self._next, "method": method, "params": params}
-        if session and self.session:
-            message["sessionId"] = self.session
-        os.write(self._to_write, json.dumps(message).encode() + b"\0")
-        deadline = time.monotonic() + self.timeout
-        while True:
-            while b"\0" in self._buffer:
-                raw, self._buffer = self._buffer.split(b"\0", 1)
-                reply = json.loads(raw)
-                if reply.get("id") == self._next:
-                    if "error" in reply:
-                        raise ReportCheckError(f"Chromium: {method}: {reply['error'].get('message')}")
-                    return reply.get("result", {})
-            left = deadline - time.monotonic()
-            if left <= 0 or not select.select([self._from_read], [], [], left)[0]:
-                raise ReportCheckError(f"Chromium did not answer {method} within {self.timeout:.0f} s")
-            chunk = os.read(self._from_read, 1 << 20)
-            if not chunk:
-                raise ReportCheckError(f"Chromium closed the pipe during {method}")
-            self._buffer += chunk
-
-    def evaluate(self, expression: str):
-        result = self.call("Runtime.evaluate", expression=expression, returnByValue=True, awaitPromise=True)
-        if "exceptionDetails" in result:
-            raise ReportCheckError(f"JavaScript error: {result['exceptionDetails'].get('text')}")
-        return result["result"].get("value")
-
-    def screenshot(self, path: Path) -> None:
-        import base64
-
-        data = self.call("Page.captureScreenshot", format="png")["data"]
-        with atomic_open(path, "wb") as handle:
-            handle.write(base64.b64decode(data))
-
-    def close(self) -> None:
-        import os
-
+    browser = shutil.which(chromium)
+    if browser is None:
+        raise ReportCheckError(f"{chromium} is not on PATH (Debian: apt-get install chromium)")
+    driver_path = shutil.which(chromedriver)
+    if driver_path is None:
+        raise ReportCheckError(f"{chromedriver} is not on PATH (Debian: apt-get install chromium-driver)")
+    with tempfile.TemporaryDirectory(prefix="drumflow-chromium-") as profile:
+        options = webdriver.ChromeOptions()
+        options.binary_location = browser
+        for flag in (*CHROMIUM_FLAGS, f"--user-data-dir={profile}"):
+            options.add_argument(flag)
+        # A path to the driver keeps Selenium Manager, which would look for drivers online, out of it.
+        service = webdriver.ChromeService(executable_path=driver_path)
         try:
-            self.call("Browser.close", session=False)
-        except ReportCheckError:
-            pass
+            driver = webdriver.Chrome(options=options, service=service)
+        except WebDriverException as exc:
+            raise ReportCheckError(f"Chromium ({browser}) did not start: {_first_line(exc)}") from None
         try:
-            self.process.wait(timeout=10)
-        except Exception:  # noqa: BLE001 - make sure it is gone
-            self.process.kill()
-            self.process.wait()
-        os.close(self._to_write)
-        os.close(self._from_read)
+            # The viewport the screenshots show, whatever room the headless window keeps for itself.
+            driver.execute_cdp_cmd("Emulation.setDeviceMetricsOverride",
+                                   {"width": 1400, "height": 1000, "deviceScaleFactor": 1, "mobile": False})
+            yield driver
+        except WebDriverException as exc:
+            raise ReportCheckError(f"Chromium ({browser}) failed: {_first_line(exc)}") from None
+        finally:
+            try:
+                driver.quit()
+            except WebDriverException:
+                pass
 
 
-def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chromium") -> dict:
+def _screenshot(driver, path: Path) -> None:
+    png = driver.get_screenshot_as_png()
+    with atomic_open(path, "wb") as handle:
+        handle.write(png)
+
+
+def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chromium",
+                 chromedriver: str = "chromedriver") -> dict:
     """Open a Snakemake report in headless Chromium as a reader would, and screenshot what it shows.
 
     The check opens the report, then the ``Cases`` category, the case `case`
-    and its velocity profile, then the ``Campaign`` category and its parameter
-    table and theta figure, saving a screenshot of each view as
-    ``report-<view>.png`` in `screenshot_dir`.
+    and its velocity profile and diagnostics, then the ``Campaign`` category
+    and its verdicts, parameter table, theta figure and cost table, saving a
+    screenshot of each view as ``report-<view>.png`` in `screenshot_dir`.
+
+    Parameters
+    ----------
+    report_html : path-like
+        The report of ``snakemake --report``.
+    screenshot_dir : path-like
+        Where the screenshots go; created if missing.
+    case : str
+        The case whose figures to open.
+    chromium, chromedriver : str
+        The browser and its WebDriver (Debian's ``chromium`` and ``chromium-driver``).
 
     Returns
     -------
@@ -159,75 +177,65 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
     Raises
     ------
     ReportCheckError
-        If a menu entry is missing or a view shows no figure or table.
+        If the report or the screenshot folder is unusable, Chromium does
+        not start, or a menu entry is missing or a view shows no figure or
+        table.
     """
-    import shutil
-    import tempfile
-    import time
-
     if not Path(report_html).is_file():
         raise ReportCheckError(f"{report_html}: no such report (make one with snakemake --report)")
-    exe = shutil.which(chromium)
-    if exe is None:
-        raise ReportCheckError(f"{chromium} is not on PATH (Debian: apt-get install chromium)")
-    url = Path(report_html).resolve().as_uri()
     screenshot_dir = Path(screenshot_dir)
+    check_output_path(screenshot_dir / "report-landing.png")
+    url = Path(report_html).resolve().as_uri()
     seen = {}
-    with tempfile.TemporaryDirectory(prefix="drumflow-chromium-") as profile:
-        tools = _DevTools(exe, Path(profile))
-        try:
-            target = tools.call("Target.createTarget", session=False, url="about:blank")["targetId"]
-            tools.session = tools.call("Target.attachToTarget", session=False, targetId=target, flatten=True)["sessionId"]
-            tools.call("Emulation.setDeviceMetricsOverride", width=1400, height=1000, deviceScaleFactor=1, mobile=False)
-            tools.call("Page.navigate", url=url)
+    with headless_chromium(chromium, chromedriver) as driver:
 
-            def wait_for(expression: str, what: str, seconds: float = 30.0):
-                deadline = time.monotonic() + seconds
-                while time.monotonic() < deadline:
-                    if tools.evaluate(expression):
-                        return
-                    time.sleep(0.2)
-                raise ReportCheckError(f"{report_html}: {what} did not appear within {seconds:.0f} s")
+        def run(script: str, *args):
+            return driver.execute_script(script, *args)
 
-            wait_for("!!document.querySelector('#app nav') && document.body.textContent.includes('Results')", "the menu")
-            tools.evaluate(_CLICK_JS)
-            tools.screenshot(screenshot_dir / "report-landing.png")
-            seen["landing"] = tools.evaluate("__drumflow.shown()")
-            steps = [
-                ("case", ["Cases", case], "velocity profile", "images"),
-                ("case-diagnostics", ["Cases", case], "diagnostics", "frames"),
-                ("campaign-verdicts", ["Campaign"], "verdicts on the model's claims", "frames"),
-                ("campaign-parameters", ["Campaign"], "fitted parameters", "frames"),
-                ("campaign-theta", ["Campaign"], "theta against Omega (Eq. 14)", "images"),
-                ("campaign-cost", ["Campaign"], "CPU seconds per rule", "frames"),
-            ]
-            for view, menu, row, kind in steps:
-                tools.evaluate("__drumflow.home()")
-                for entry in menu:
-                    if not tools.evaluate(f"__drumflow.clickText({json.dumps(entry)})"):
-                        raise ReportCheckError(f"{report_html}: no menu entry {entry!r}")
-                    time.sleep(0.3)
-                wait_for(f"!!__drumflow.clickRow({json.dumps(row)})", f"the result {row!r} under {' > '.join(menu)}")
-                check = ("__drumflow.shown().images.length > 0" if kind == "images"
-                         else "__drumflow.shown().frames.some(f => f.startsWith('data:text/html'))")
-                wait_for(check, f"the {kind} of {row!r}")
-                time.sleep(0.5)  # let the view paint before the screenshot
-                tools.screenshot(screenshot_dir / f"report-{view}.png")
-                seen[view] = tools.evaluate("__drumflow.shown()")
-        finally:
-            tools.close()
+        def wait_for(script: str, what: str, *args, seconds: float = 30.0) -> None:
+            deadline = time.monotonic() + seconds
+            while time.monotonic() < deadline:
+                if run(script, *args):
+                    return
+                time.sleep(0.2)
+            raise ReportCheckError(f"{report_html}: {what} did not appear within {seconds:.0f} s")
+
+        driver.get(url)
+        wait_for("return !!document.querySelector('#app nav') && document.body.textContent.includes('Results')",
+                 "the menu")
+        run(_CLICK_JS)
+        _screenshot(driver, screenshot_dir / "report-landing.png")
+        seen["landing"] = run("return __drumflow.shown()")
+        for view, menu, row, kind in VIEWS:
+            menu = [entry.format(case=case) for entry in menu]
+            run("return __drumflow.home()")
+            for entry in menu:
+                if not run("return __drumflow.clickText(arguments[0])", entry):
+                    raise ReportCheckError(f"{report_html}: no menu entry {entry!r}")
+                time.sleep(0.3)
+            wait_for("return __drumflow.clickRow(arguments[0])", f"the result {row!r} under {' > '.join(menu)}", row)
+            check = ("return __drumflow.shown().images.length > 0" if kind == "images"
+                     else "return __drumflow.shown().frames.some(f => f.startsWith('data:text/html'))")
+            wait_for(check, f"the {kind} of {row!r}")
+            time.sleep(0.5)  # let the view paint before the screenshot
+            _screenshot(driver, screenshot_dir / f"report-{view}.png")
+            seen[view] = run("return __drumflow.shown()")
     return seen
 
 
 def _main(argv=None) -> int:
     parser = ArgumentParser(prog="python -m drumflow.report", description="Check a report in headless Chromium.")
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=ArgumentParser)
     check = sub.add_parser("check", help="open the report, click through it and keep screenshots")
     check.add_argument("report", type=Path)
     check.add_argument("--case", required=True, help="the case whose figures to open")
     check.add_argument("--screenshots", type=Path, default=Path("results"), metavar="DIR")
+    check.add_argument("--chromium", default="chromium", help="the browser, a name on PATH or a path (default chromium)")
+    check.add_argument("--chromedriver", default="chromedriver",
+                       help="its WebDriver, a name on PATH or a path (default chromedriver, Debian's chromium-driver)")
     args = parser.parse_args(argv)
-    seen = check_report(args.report, args.screenshots, case=args.case)
+    seen = check_report(args.report, args.screenshots, case=args.case, chromium=args.chromium,
+                        chromedriver=args.chromedriver)
     for view, shown in seen.items():
         print(f"{view}: {len(shown['images'])} figure(s), {len(shown['frames'])} table frame(s)")
     print(f"screenshots: {args.screenshots}/report-*.png")
