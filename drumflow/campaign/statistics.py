@@ -153,9 +153,12 @@ def weighted_mean(values: Sequence[float], errors: Sequence[float]) -> tuple[Est
 
     Examples
     --------
+    Two values 2 errors apart: the mean's error 1/sqrt(2) is widened by the
+    Birge ratio sqrt(chi2 / dof) = sqrt(2):
+
     >>> est, chi2, dof = weighted_mean([1.0, 3.0], [1.0, 1.0])
     >>> est.value, round(est.stat_err, 4), chi2, dof
-    (2.0, 1.4142, 2.0, 1)
+    (2.0, 1.0, 2.0, 1)
     """
     y = np.asarray(values, dtype=float)
     s = np.asarray(errors, dtype=float)
