@@ -119,3 +119,16 @@ def test_settings_come_from_a_config_block_and_bad_names_are_refused():
         Settings.from_config({"gamma0": 0.2})
     with pytest.raises(CampaignError, match=r"verdicts\.creep_length=-1: allowed: a finite number > 0"):
         Settings.from_config({"creep_length": -1})
+
+
+def test_the_concave_creep_of_the_committed_paper_scale_profile_is_seen(tmp_path):
+    """benchmarks/results/paper_check: the creep steepens from 1e-2 down to 1e-5 on the log plot."""
+    from pathlib import Path
+
+    profile = Path(__file__).resolve().parents[3] / "benchmarks" / "results" / "paper_check" / "profiles.csv"
+    table = tmp_path / "cases.csv"
+    table.write_text(f"case,profiles,omega,H\npaper_check,{profile},0.004,75\n")
+    result = judge_campaign(read_case_table(table))
+    row = {v["claim_id"]: v for v in result["verdicts"]}["creep_exponential"]
+    assert row["verdict"] == "fails"
+    assert row["measured"] < -0.3  # the decay rate grows with depth: ln v is concave
