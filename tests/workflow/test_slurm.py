@@ -22,7 +22,8 @@ from tests.workflow.workflow_helpers import REPO, run_snakemake, write_config
 pytestmark = [pytest.mark.workflow, pytest.mark.dem]
 
 SCRIPT = Path(__file__).with_name("slurm_localhost.sh")
-SUBMITTED = ("run_liggghts", "coarse_grain_profiles", "draw_drum")
+SUBMITTED = ("run_liggghts", "coarse_grain_profiles", "draw_drum", "coarse_grain_variant", "coarse_grain_variant")
+"""The jobs that go to SLURM: LIGGGHTS, the profiles, the picture and the two analysis variants of the profiles."""
 
 
 @pytest.fixture(scope="module")
@@ -46,6 +47,7 @@ def test_one_smoke_case_runs_through_slurm_with_mpi_ranks_from_threads(cluster, 
         "--jobs", "2", "--set-threads", "run_liggghts=2",
         "--default-resources", "slurm_partition=debug", "slurm_account=drumflow", "mem_mb=1000", "runtime=30",
         "--set-resources", "run_liggghts:mem_mb=1000", "coarse_grain_profiles:mem_mb=1000",
+        "coarse_grain_variant:mem_mb=1000",
         "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "5",
         timeout=420,
     )
@@ -55,5 +57,5 @@ def test_one_smoke_case_runs_through_slurm_with_mpi_ranks_from_threads(cluster, 
     diagnostics = json.loads((tmp_path / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
     assert diagnostics["nprocs"] == 2, "LIGGGHTS did not get its ranks from the rule's threads"
     submitted = re.findall(r"has been submitted with SLURM jobid \d+ \(log: \S*/slurm_logs/rule_(\w+)/", result.stdout)
-    assert sorted(submitted) == sorted(SUBMITTED), "exactly LIGGGHTS, the profiles and the picture go to SLURM"
+    assert sorted(submitted) == sorted(SUBMITTED), "exactly LIGGGHTS, the profiles, their variants and the picture go to SLURM"
     assert (tmp_path / "results" / "plot_campaign" / "slurm" / "parameters.html").is_file()
