@@ -1,24 +1,41 @@
 r"""A campaign's cases: the table of drum cases a workflow config asks for.
 
-:func:`expand_campaign` turns the ``campaign`` block of a workflow config
+:func:`load_campaign_config` reads a workflow config file (YAML), checks it
+against the config's JSON schema (:data:`CONFIG_SCHEMA`), fills in the
+schema's defaults and expands its cases; :func:`check_campaign_config` does
+the same for a config already read, as the workflow's ``common.smk`` holds
+it. :func:`expand_campaign` turns the ``campaign`` block of a config
 (scenes, fixed scene fields and sweeps over any scene field) into a list of
 named, validated :class:`Case` objects; :func:`case_scene` rebuilds one
 case's scene from its scene file and dotted overrides.
+
+The schema lives in ``config/schemas/config.schema.yaml`` of the source
+checkout; ``drumflow/campaign/config.schema.yaml`` is a symbolic link to it,
+declared as package data, so that a checkout (editable install) reads the
+file the workflow documents and an installed package carries a copy
+(setuptools copies the file the link points to).
 """
 
 import copy
 import itertools
 import json
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import yaml
+
 from dem_cases.errors import SceneError
 from dem_cases.spec import SCENES_DIR, Scene, load_scene, parse_scene
 from drumflow.campaign.errors import CampaignError
 
-__all__ = ["Case", "apply_overrides", "case_scene", "expand_campaign", "scene_file"]
+__all__ = ["CONFIG_SCHEMA", "Case", "apply_overrides", "case_scene", "check_campaign_config", "expand_campaign",
+           "load_campaign_config", "scene_file"]
+
+CONFIG_SCHEMA = Path(__file__).with_name("config.schema.yaml")
+"""The JSON schema (in YAML) of a workflow config."""
 
 
 @dataclass(frozen=True)
@@ -68,10 +85,15 @@ def scene_file(scene: str, base_dir: str | Path = ".") -> Path:
         If neither a built-in scene nor a file of that name exists.
     """
     builtin = SCENES_DIR / f"{scene}.yaml"
-    if "/" not in scene and not scene.endswith((".yaml", ".yml")) and builtin.is_file():
-        return builtin
     path = Path(base_dir) / scene
-    if not path.is_file():
+    try:
+        if "/" not in scene and not scene.endswith((".yaml", ".yml")) and builtin.is_file():
+            return builtin
+        found = path.is_file()
+    except (OSError, ValueError) as exc:  # a NUL byte, a name too long for the file system
+        msg = f"scene {scene!r}: not a usable file name ({exc})"
+        raise CampaignError(msg) from None
+    if not found:
         known = ", ".join(sorted(p.stem for p in SCENES_DIR.glob("*.yaml")))
         msg = f"scene {scene!r}: no such file ({path}) and no built-in scene of that name (known: {known})"
         raise CampaignError(msg)
@@ -181,6 +203,10 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
         for values in itertools.product(*(sweep[k] for k in keys)) if keys else [()]:
             point = dict(zip(keys, values, strict=True))
             name = _case_name(f"{prefix}_{label}", point)
+            if not name.isprintable():
+                msg = (f"campaign.groups[{index}]: a case would be named {name!r}, with a character that does not"
+                       " print; sweep values that name a case in plain characters")
+                raise CampaignError(msg)
             overrides = {**fixed, **point}
             source = f"campaign.groups[{index}] (case {name})"
             data = apply_overrides(base, overrides, source=source)
@@ -210,3 +236,149 @@ def case_scene(scene_path: str | Path, overrides: Mapping[str, Any], name: str =
     data = apply_overrides(load_scene(scene_path).to_dict(), overrides, source=name)
     return parse_scene(data, source=f"case {name}")
 
+
+def _field_path(parts) -> str:
+    """A JSON-schema error path as the config's dotted field name, lists indexed: ``campaign.groups[0].scene``."""
+    out = ""
+    for part in parts:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out or "(top level)"
+
+
+def _plain_data(value: Any, where: str = "") -> None:
+    """Refuse what YAML can hold and a JSON config cannot: keys that are not strings, and non-finite numbers."""
+    if isinstance(value, Mapping):
+        for key, item in value.items():
+            if not isinstance(key, str):
+                msg = f"{where or '(top level)'}: key {key!r} is a {type(key).__name__}; field names are strings"
+                raise CampaignError(msg)
+            _plain_data(item, f"{where}.{key}" if where else key)
+    elif isinstance(value, list):
+        for index, item in enumerate(value):
+            _plain_data(item, f"{where}[{index}]")
+    elif isinstance(value, float) and not math.isfinite(value):
+        msg = f"{where}: {value!r} is not a finite number"
+        raise CampaignError(msg)
+
+
+def _schema_validator():
+    """A validator of :data:`CONFIG_SCHEMA` that fills in the schema's defaults, as Snakemake's ``validate`` does."""
+    import jsonschema
+
+    try:
+        schema = yaml.safe_load(CONFIG_SCHEMA.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        msg = f"{CONFIG_SCHEMA}: cannot read the config schema ({exc})"
+        raise CampaignError(msg) from None
+    base = jsonschema.validators.validator_for(schema)
+    check_properties = base.VALIDATORS["properties"]
+
+    def properties_with_defaults(validator, properties, instance, subschema):
+        if isinstance(instance, dict):
+            for name, prop in properties.items():
+                if isinstance(prop, dict) and "default" in prop:
+                    instance.setdefault(name, copy.deepcopy(prop["default"]))
+        yield from check_properties(validator, properties, instance, subschema)
+
+    return jsonschema.validators.extend(base, {"properties": properties_with_defaults})(schema)
+
+
+def check_campaign_config(config: Any, source: str = "", base_dir: str | Path = ".") -> dict:
+    """Check a workflow config already read: the schema, then every case's scene.
+
+    Parameters
+    ----------
+    config : mapping
+        The config as read from YAML (Snakemake's ``config``).
+    source : str
+        What to call the config in messages (its path); messages start
+        with it when given.
+    base_dir : path-like
+        Folder that relative scene paths start from (the workflow's working
+        directory).
+
+    Returns
+    -------
+    dict
+        ``{"config": ..., "cases": ...}``: a copy of the config with the
+        schema's defaults filled in, and the cases by name, in config order
+        (:class:`Case`).
+
+    Raises
+    ------
+    CampaignError
+        One line naming the config and the first offending field: a key that
+        is not a string, a non-finite number, a schema violation, an unknown
+        scene, a case whose scene does not validate, or two cases of one
+        name.
+    """
+    import jsonschema
+
+    prefix = f"{source}: " if source else ""
+    if not isinstance(config, Mapping):
+        msg = f"{prefix}a config must be a mapping of blocks (campaign, dem, ...), got {type(config).__name__}"
+        raise CampaignError(msg)
+    data = copy.deepcopy(dict(config))
+    try:
+        _plain_data(data)
+    except CampaignError as exc:
+        raise CampaignError(f"{prefix}{exc}") from None
+    validator = _schema_validator()
+    error = jsonschema.exceptions.best_match(validator.iter_errors(data))
+    if error is not None:
+        message = " ".join(error.message.split())
+        if len(message) > 300:
+            message = message[:297] + "..."
+        msg = f"{prefix}{_field_path(error.absolute_path)}: {message}"
+        raise CampaignError(msg)
+    try:
+        cases = expand_campaign(data["campaign"], base_dir)
+    except (SceneError, CampaignError) as exc:
+        raise CampaignError(f"{prefix}{exc}") from None
+    return {"config": data, "cases": {case.name: case for case in cases}}
+
+
+def load_campaign_config(path: str | Path, base_dir: str | Path = ".") -> dict:
+    """Read a workflow config file, check it against the schema and expand its cases.
+
+    The YAML is read as Snakemake reads a ``--configfile`` (PyYAML's safe
+    loader), so a config behaves here as in the workflow.
+
+    Parameters
+    ----------
+    path : path-like
+        A config YAML, e.g. ``config/smoke.yaml``.
+    base_dir : path-like
+        Folder that relative scene paths start from.
+
+    Returns
+    -------
+    dict
+        ``{"config": ..., "cases": ...}``, as :func:`check_campaign_config`.
+
+    Raises
+    ------
+    CampaignError
+        One line naming the file and the offending field (or the YAML error's
+        line and column).
+
+    Examples
+    --------
+    >>> checked = load_campaign_config(Path(__file__).parents[2] / "config" / "smoke.yaml")  # doctest: +SKIP
+    >>> sorted(checked["cases"])  # doctest: +SKIP
+    ['smoke_h10_omega0.02', 'smoke_h10_omega0.03', 'smoke_h10_omega0.04']
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        msg = f"{path}: cannot read the config ({exc})"
+        raise CampaignError(msg) from None
+    try:
+        config = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f":{mark.line + 1}:{mark.column + 1}" if mark is not None else ""
+        problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
+        raise CampaignError(f"{path}{where}: YAML syntax error: {problem}") from None
+    return check_campaign_config(config, source=str(path), base_dir=base_dir)

@@ -1,23 +1,24 @@
 # The campaign's case table, from the validated config, and the helpers the
 # rules share. A bad config stops here, before any job, with the field named:
-# first the JSON schema, then every case's scene (dem_cases.spec).
+# first the JSON schema (config/schemas/config.schema.yaml, with its defaults
+# filled in), then every case's scene (dem_cases.spec), by the library's own
+# check (drumflow.campaign.cases.check_campaign_config).
 import math
 import re
 
 from snakemake.exceptions import WorkflowError
-from snakemake.utils import validate
 
 from dem_cases.schedule import plan_schedule
-from drumflow.campaign import expand_campaign
+from drumflow.campaign.cases import check_campaign_config
 from drumflow.campaign.judge import scene_family
 from drumflow_base.errors import DrumflowError
 
-validate(config, "../../config/schemas/config.schema.yaml")
-
 try:
-    CASES = {case.name: case for case in expand_campaign(config["campaign"])}
+    CHECKED = check_campaign_config(config)
 except DrumflowError as exc:
     raise WorkflowError(f"invalid campaign config: {exc}") from None
+config.update(CHECKED["config"])
+CASES = CHECKED["cases"]
 
 CAMPAIGN = config["campaign"]["name"]
 VARIANTS = sorted(config.get("analysis_variants", {}))

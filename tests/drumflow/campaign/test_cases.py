@@ -1,10 +1,18 @@
-"""drumflow.campaign.cases: the case table from a config."""
+"""drumflow.campaign.cases: the case table from a config, and the config file checked against its schema."""
+
+import re
+import tomllib
+from pathlib import Path
 
 import pytest
+import yaml
+from hypothesis import given
+from hypothesis import strategies as st
 
 from dem_cases.errors import SceneError
-from drumflow.campaign.cases import apply_overrides, expand_campaign
+from drumflow.campaign.cases import CONFIG_SCHEMA, Case, apply_overrides, expand_campaign, load_campaign_config
 from drumflow.campaign.errors import CampaignError
+from tests.fuzzing import FUZZ, damaged_bytes, retyped_fields, retyped_value
 
 
 def test_a_sweep_gives_one_named_case_per_combination():
@@ -67,3 +75,94 @@ def test_overrides_set_nested_fields_and_refuse_to_pass_through_a_value():
     assert data == {"drum": {"omega": 0.01}, "seed": 1}
     with pytest.raises(CampaignError, match="'seed.value' passes through 'seed'"):
         apply_overrides(data, {"seed.value": 3})
+
+
+# -- load_campaign_config: the config file, its schema and its cases in one call ------------------------------
+
+REPO = Path(__file__).resolve().parents[3]
+CONFIGS = sorted((REPO / "config").glob("*.yaml")) + sorted((REPO / "benchmarks").glob("*.yaml"))
+
+
+@pytest.mark.parametrize("path", CONFIGS, ids=lambda p: p.name)
+def test_every_config_loads_with_its_defaults_and_cases(path):
+    checked = load_campaign_config(path, base_dir=REPO)
+    raw = yaml.safe_load(path.read_text())
+    assert [c.name for c in checked["cases"].values()] == [c.name for c in expand_campaign(raw["campaign"], REPO)]
+    assert checked["config"]["dem"]["grains_per_rank"] == raw["dem"].get("grains_per_rank", 3000)  # the schema's default
+    assert "grains_per_rank" in checked["config"]["dem"]
+
+
+def test_the_schema_is_the_workflows_in_a_checkout_and_package_data_when_installed():
+    """One schema: the package's file points at config/schemas/config.schema.yaml, which the workflow documents."""
+    assert CONFIG_SCHEMA.resolve() == (REPO / "config" / "schemas" / "config.schema.yaml").resolve()
+    package_data = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]
+    assert CONFIG_SCHEMA.name in package_data["drumflow.campaign"]
+
+
+BAD = [
+    ({"fit": {"form": "exact", "wall_margin": 1.0}}, "fit.form: 'exact' is not one of ['asymptotic', 'full']"),
+    ({"coarse_grain": {"strip_half_width": 3.0, "kernel": "heaviside", "kernel_width": -0.5}},
+     "coarse_grain.kernel_width: -0.5 is less than or equal to the minimum of 0"),
+    ({"reprot": {}}, "(top level): Additional properties are not allowed ('reprot' was unexpected)"),
+    ({"coarse_grain": {"strip_half_width": float("inf"), "kernel": "heaviside", "kernel_width": 0.5}},
+     "coarse_grain.strip_half_width: inf is not a finite number"),
+    ({"campaign": {"name": "c", "groups": [{"scene": "smoke", "sweep": {"drum.omega": 0.02}}]}},
+     "campaign.groups[0].sweep.drum.omega: 0.02 is not of type 'array'"),
+    ({"campaign": {"name": "c", "groups": [{"scene": "smoke", "set": {1: 0.02}}]}},
+     "campaign.groups[0].set: key 1 is a int; field names are strings"),
+    ({"campaign": {"name": "c", "groups": [{"scene": "x" * 300}]}}, "not a usable file name"),
+    ({"campaign": {"name": "c", "groups": [{"scene": "smoke", "sweep": {"seed": ["1\r2"]}}]}},
+     "campaign.groups[0]: a case would be named 'c_smoke_seed1\\r2', with a character that does not print"),
+    ({"campaign": {"name": "c", "groups": [{"scene": "smoke", "sweep": {"drum.omega": [-1]}}]}},
+     "case c_smoke_omega-1): drum.omega=-1: input should be greater than 0"),
+]
+
+
+@pytest.mark.parametrize(("change", "message"), BAD, ids=[m[:30] for _, m in BAD])
+def test_a_bad_config_is_one_campaign_error_naming_the_field(tmp_path, change, message):
+    config = {**yaml.safe_load((REPO / "config" / "smoke.yaml").read_text()), **change}
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(config))
+    with pytest.raises(CampaignError) as info:
+        load_campaign_config(path)
+    assert str(info.value).startswith(f"{path}: ") and message in str(info.value), str(info.value)
+    assert len(str(info.value).splitlines()) == 1
+
+
+@pytest.mark.parametrize(("text", "message"), [
+    ("campaign: [\n", "bad.yaml:2:1: YAML syntax error: expected the node content, but found '<stream end>'"),
+    ("- 1\n", "bad.yaml: a config must be a mapping of blocks (campaign, dem, ...), got list"),
+    (b"\xff", "bad.yaml: cannot read the config ('utf-8' codec can't decode byte 0xff"),
+])
+def test_an_unreadable_config_is_one_campaign_error(tmp_path, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
+    with pytest.raises(CampaignError, match=re.escape(message)):
+        load_campaign_config(path)
+
+
+FUZZ_CONFIG_TEXT = (REPO / "config" / "smoke.yaml").read_bytes()
+FUZZ_CONFIG_DATA = yaml.safe_load(FUZZ_CONFIG_TEXT)
+
+
+@FUZZ
+@given(data=st.data())
+def test_fuzz_a_damaged_config_is_loaded_or_refused_in_one_line(data):
+    import tempfile
+
+    part = data.draw(st.sampled_from(("bytes", "fields", "value")))
+    if part == "bytes":
+        raw = data.draw(damaged_bytes(FUZZ_CONFIG_TEXT))
+    elif part == "fields":
+        raw = data.draw(retyped_fields(FUZZ_CONFIG_TEXT))
+    else:
+        raw = yaml.safe_dump(data.draw(retyped_value(FUZZ_CONFIG_DATA)), allow_unicode=True).encode("utf-8", "surrogatepass")
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "config.yaml"
+        path.write_bytes(raw)
+        try:
+            checked = load_campaign_config(path, base_dir=folder)
+        except CampaignError as exc:
+            assert len(str(exc).splitlines()) == 1, repr(str(exc))
+            return
+    assert checked["cases"] and all(isinstance(c, Case) for c in checked["cases"].values())

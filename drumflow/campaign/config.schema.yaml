@@ -1,0 +1,1 @@
+../../config/schemas/config.schema.yaml
