@@ -23,7 +23,10 @@ One row per case:
   the campaign that would decide it; ``variants``: profile CSVs of the same
   run coarse-grained with other analysis choices (another kernel, another
   surface reference), separated by ``;``: half the spread of every measured
-  quantity over them is added to its systematic error.
+  quantity over them is added to its systematic error; ``flow_regime``: the
+  regime the run was measured in (dem_cases.diagnostics: static, avalanching,
+  rolling, cataracting, centrifuging), which decides the ``rolling``
+  precondition when given (the Froude number decides it otherwise).
 
 Each case is fitted in both forms (:func:`model.fit_profile_file`), its
 shapes are measured (:mod:`drumflow.campaign.shapes`), its preconditions
@@ -34,6 +37,7 @@ import csv
 import hashlib
 import json
 import math
+import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -46,12 +50,12 @@ from drumflow_base.profile_table import read_profile_table
 from model import fit_profile_file
 from model.profile_fit import DEFAULT_WALL_MARGIN
 
-__all__ = ["CASE_COLUMNS", "judge_campaign", "judge_campaign_file", "prepare_case", "read_case_table",
+__all__ = ["CASE_COLUMNS", "assemble_case_table", "judge_campaign", "judge_campaign_file", "prepare_case", "read_case_table",
            "scene_family", "write_case_table"]
 
 REQUIRED = ("case", "profiles", "omega", "H")
 OPTIONAL = ("restitution", "series", "family", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s",
-            "average_fraction", "variants")
+            "average_fraction", "variants", "flow_regime")
 CASE_COLUMNS = REQUIRED + OPTIONAL
 """The columns of a case table, the required first."""
 _NUMBERS = ("omega", "H", "restitution", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s", "average_fraction")
@@ -140,7 +144,7 @@ def read_case_table(path: str | Path) -> list[dict]:
             if column in REQUIRED and value is None:
                 raise CampaignError(f"{where}: column {column!r} is empty")
             case[column] = value
-        for column in ("series", "family"):
+        for column in ("series", "family", "flow_regime"):
             case[column] = (row.get(column) or "").strip() or None
         variants = [v.strip() for v in (row.get("variants") or "").split(";") if v.strip()]
         case["variants"] = [str(path.parent / v) for v in variants] or None
@@ -159,6 +163,34 @@ def write_case_table(path: str | Path, cases: Sequence[Mapping]) -> None:
                                  ";".join(case[c]) if isinstance(case[c], list | tuple) else case[c]) for c in columns})
 
 
+def assemble_case_table(cases: Sequence[Mapping], *, profiles: Sequence[str], benchmarks: Sequence[str],
+                        diagnostics: Sequence[str], variants: Sequence[str], outdir: str | Path) -> list[dict]:
+    """The workflow's case table: each case's row with its profile, variants, CPU seconds and measured regime.
+
+    Parameters
+    ----------
+    cases : sequence of mapping
+        The case rows the workflow knows (case, omega, H, restitution, series, family, average_fraction).
+    profiles, benchmarks, diagnostics : sequence of path-like
+        In the same order: each case's profile CSV, its LIGGGHTS run's Snakemake
+        benchmark TSV (the CPU seconds of its last attempt) and its diagnostics.json
+        (the measured flow regime).
+    variants : sequence of path-like
+        Every analysis variant's profile CSV, ``.../<case>/<variant>/profiles.csv``.
+    outdir : path-like
+        Where the table is written: the paths in it are relative to it.
+    """
+    rows = []
+    for case, profile, bench, diag in zip(cases, profiles, benchmarks, diagnostics, strict=True):
+        with open(bench, newline="") as handle:
+            cpu = float(list(csv.DictReader(handle, delimiter="\t"))[-1]["cpu_time"])
+        regime = json.loads(Path(diag).read_text()).get("flow_regime")
+        own = [os.path.relpath(v, outdir) for v in variants if Path(v).parent.parent.name == case["case"]]
+        rows.append({**case, "profiles": os.path.relpath(profile, outdir), "cpu_s": cpu, "variants": own or None,
+                     "flow_regime": regime})
+    return rows
+
+
 def _precondition(ok: bool, reason: str, **values) -> dict:
     return {"ok": bool(ok), "reason": reason, **values}
 
@@ -175,6 +207,12 @@ def _preconditions(case: dict, record: dict, shapes: dict, settings: Settings) -
         regime = "cataracting or beyond"
     rolling_reason = (f"Froude number Omega^2 H = {froude:.3g}: {regime}"
                       + (" (the surface's curvature is not measured)" if regime == "rolling or cascading" else ""))
+    rolling = froude <= settings.froude_cascading_max
+    measured = case.get("flow_regime")
+    if measured:
+        rolling = measured == "rolling"
+        rolling_reason = f"measured flow regime {measured} (Froude number Omega^2 H = {froude:.3g})" + (
+            "" if rolling else ": the model describes a steady rolling flow")
     ratios = {"H_over_R": shapes.get("H_over_R"), "R_over_lambda": shapes.get("R_over_lambda")}
     separated = (ratios["H_over_R"] is not None and ratios["H_over_R"] >= settings.H_over_R_min
                  and ratios["R_over_lambda"] is not None and ratios["R_over_lambda"] >= settings.R_over_lambda_min)
@@ -192,7 +230,7 @@ def _preconditions(case: dict, record: dict, shapes: dict, settings: Settings) -
         "steady": _precondition(steady is not False,
                                 "no steady window was found: " + str(case.get("steady_reason")) if steady is False
                                 else ("steady window found" if steady else "steadiness not recorded in the sidecar")),
-        "rolling": _precondition(froude <= settings.froude_cascading_max, rolling_reason, froude=froude, regime=regime),
+        "rolling": _precondition(rolling, rolling_reason, froude=froude, regime=measured or regime),
         "scale_separation": _precondition(separated, separation_reason, **ratios),
         "drum_term": _precondition(True, "Eq. 16's drum term changes the layer's velocity by Omega R / (2 H gamma0) ="
                                          f" {drum_term:.2g} of gamma0 R: left out" if drum_term is not None

@@ -29,6 +29,7 @@ rule judge_campaign:
         profiles=expand(rules.coarse_grain_profiles.output.profiles, case=sorted(CASES)),
         sidecars=expand(rules.coarse_grain_profiles.output.sidecar, case=sorted(CASES)),
         runs=expand(rules.run_liggghts.benchmark, case=sorted(CASES)),
+        diagnostics=expand(rules.run_liggghts.output.diagnostics, case=sorted(CASES)),
         variants=expand(
             rules.coarse_grain_variant.output.profiles,
             case=sorted(CASES),

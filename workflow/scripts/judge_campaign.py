@@ -3,19 +3,13 @@
 import os
 import sys
 
-import pandas as pd
-
-from drumflow.campaign.judge import judge_campaign_file, write_case_table
+from drumflow.campaign.judge import assemble_case_table, judge_campaign_file, write_case_table
 from drumflow.campaign.verdicts import Settings
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long as the job
-out = os.path.dirname(snakemake.output.cases)
-rows = []
-for case, profiles, run in zip(snakemake.params.cases, snakemake.input.profiles, snakemake.input.runs, strict=True):
-    cpu = pd.read_csv(run, sep="\t")["cpu_time"].iloc[-1]
-    variants = [os.path.relpath(v, out) for v in snakemake.input.variants
-                if os.path.basename(os.path.dirname(os.path.dirname(v))) == case["case"]]
-    rows.append({**case, "profiles": os.path.relpath(profiles, out), "cpu_s": float(cpu), "variants": variants or None})
+i, out = snakemake.input, os.path.dirname(snakemake.output.cases)
+rows = assemble_case_table(snakemake.params.cases, profiles=i.profiles, benchmarks=i.runs, diagnostics=i.diagnostics,
+                           variants=i.variants, outdir=out)
 write_case_table(snakemake.output.cases, rows)
 result = judge_campaign_file(snakemake.output.cases, out, wall_margin=snakemake.params.wall_margin,
                              settings=Settings.from_config(snakemake.params.verdicts))

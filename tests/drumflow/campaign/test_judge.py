@@ -9,7 +9,7 @@ import sys
 import pytest
 
 from drumflow.__main__ import main
-from drumflow.campaign.judge import CASE_COLUMNS, read_case_table, scene_family, write_case_table
+from drumflow.campaign.judge import CASE_COLUMNS, assemble_case_table, read_case_table, scene_family, write_case_table
 from drumflow.campaign.synthetic import Truth, write_synthetic_campaign
 from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS
 
@@ -121,3 +121,31 @@ def test_the_spread_over_analysis_variants_joins_the_systematic_error(tmp_path):
 def _judge(table, out):
     assert main(["judge", str(table), "-o", str(out)]) == 0
     return out / "campaign.json"
+
+
+def test_a_measured_flow_regime_decides_the_rolling_precondition(table, tmp_path):
+    rows = read_case_table(table)
+    rows[0]["flow_regime"] = "avalanching"
+    path = tmp_path / "cases.csv"
+    write_case_table(path, rows)
+    campaign = json.loads(_judge(path, tmp_path / "out").read_text())
+    first, second = campaign["cases"][0]["preconditions"]["rolling"], campaign["cases"][1]["preconditions"]["rolling"]
+    assert not first["ok"] and "measured flow regime avalanching" in first["reason"]
+    assert second["ok"] and "Froude number" in second["reason"]
+    creep = {v["claim_id"]: v for v in campaign["verdicts"]}["creep_exponential"]
+    assert f"left out: {rows[0]['case']}: measured flow regime avalanching" in creep["evidence"]
+
+
+def test_the_workflow_case_table_reads_cpu_regime_and_variants(tmp_path):
+    bench = tmp_path / "b.tsv"
+    bench.write_text("s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+                     "10\t0:00:10\t1\t1\t1\t1\t0\t0\t100\t12.5\n")
+    diag = tmp_path / "d.json"
+    diag.write_text('{"flow_regime": "rolling"}')
+    variant = tmp_path / "v" / "c1" / "gaussian_kernel" / "profiles.csv"
+    rows = assemble_case_table([{"case": "c1", "omega": 0.02, "H": 20.0}], profiles=[str(tmp_path / "p.csv")],
+                               benchmarks=[str(bench)], diagnostics=[str(diag)],
+                               variants=[str(variant), str(tmp_path / "v" / "c2" / "mean" / "profiles.csv")],
+                               outdir=tmp_path)
+    assert rows == [{"case": "c1", "omega": 0.02, "H": 20.0, "profiles": "p.csv", "cpu_s": 12.5,
+                     "variants": ["v/c1/gaussian_kernel/profiles.csv"], "flow_regime": "rolling"}]
