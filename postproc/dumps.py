@@ -21,10 +21,13 @@ atoms sorted by id. Three readers give the same frames:
     The newer LAMMPS layout (from 29Oct2020, with a ``DUMPCUSTOM`` magic
     string) carries them.
 
-Every frame is checked before it is used: the header structure, the atom
-count (constant over the whole sequence), the required columns (``id``,
-``x y z``, ``vx vy vz``, and ``radius`` or ``diameter``), the number of
-values, and that they are finite. A failure raises
+Every frame is checked before it is used: the header structure, the box
+bounds (finite, lo <= hi), the atom count (constant over the whole
+sequence), the required columns (``id``, ``x y z``, ``vx vy vz``, and
+``radius`` or ``diameter``), the number of values, that they are finite,
+that ids are integers, and that no value is impossible for a grain of this
+box (more than a box length outside it, a radius larger than it, or faster
+than light: a corrupt value rather than physics). A failure raises
 :class:`~postproc.errors.DumpFormatError` naming the file and the frame.
 
 Example
