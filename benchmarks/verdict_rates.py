@@ -14,7 +14,7 @@ Synthetic campaigns (drumflow.campaign.synthetic) with the demo's layout
 Writes benchmarks/results/verdict_rates.csv (one row per truth and claim:
 the fraction of holds, fails, inconclusive and not tested) and prints it.
 
-    .venv/bin/python benchmarks/verdict_rates.py --true 120 --broken 24
+    .venv/bin/python benchmarks/verdict_rates.py --true 100 --broken 20
 """
 
 import argparse
@@ -63,22 +63,26 @@ def summarise(label, claims, outcomes):
     return rows
 
 
+def _write(rows, path):
+    with atomic_open(path) as handle:
+        pd.DataFrame(rows).to_csv(handle, index=False, float_format="%.3f")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--true", type=int, default=120, help="model-true campaigns")
-    parser.add_argument("--broken", type=int, default=24, help="campaigns per broken truth")
+    parser.add_argument("--true", type=int, default=100, help="model-true campaigns")
+    parser.add_argument("--broken", type=int, default=20, help="campaigns per broken truth")
     parser.add_argument("-o", "--output", type=Path, default=Path("benchmarks/results/verdict_rates.csv"))
     args = parser.parse_args(argv)
     started = time.monotonic()
     print(f"model-true: {args.true} campaigns", file=sys.stderr)
     rows = summarise("model true", list(CLAIMS), run(Truth(), args.true, 1000))
+    _write(rows, args.output)  # after each truth, so that a stopped run keeps what it measured
     for index, (label, (truth, claims)) in enumerate(BROKEN.items()):
         print(f"{label}: {args.broken} campaigns", file=sys.stderr)
         rows += summarise(label, claims, run(truth, args.broken, 5000 + 1000 * index))
-    table = pd.DataFrame(rows)
-    with atomic_open(args.output) as handle:
-        table.to_csv(handle, index=False, float_format="%.3f")
-    print(table.to_string(index=False))
+        _write(rows, args.output)
+    print(pd.DataFrame(rows).to_string(index=False))
     print(f"{args.true + len(BROKEN) * args.broken} campaigns in {time.monotonic() - started:.0f} s -> {args.output}")
     return 0
 
