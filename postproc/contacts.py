@@ -145,6 +145,46 @@ class ContactFrame:
             return 0.5 * (self.position_1_si + self.position_2_si)
         return self.position_si
 
+    def normal(self) -> np.ndarray:
+        """Unit contact normals, shape (n, 3): along the branch (pair), or from the contact point to the grain (wall)."""
+        vector = self.branch_si() if self.kind == "pair" else self.position_si - self.contact_point_si
+        length = np.linalg.norm(vector, axis=1)
+        if np.any(length <= 0):
+            raise DumpFormatError(f"{self.label}: a contact whose normal has zero length")
+        return vector / length[:, None]
+
+    def coulomb_limited_force_si(self, friction: float) -> np.ndarray:
+        r"""The contact forces with their tangential part limited to the Coulomb cone, in N, shape (n, 3).
+
+        :math:`\mathbf f_t \leftarrow \mathbf f_t \min(1, \mu |f_n| / |\mathbf f_t|)`.
+        LIGGGHTS 3.8 evaluates the listed forces anew when it writes them,
+        without updating the tangential history; a contact that slid in the
+        time step then reads as sticking and gets the tangential damping
+        :math:`-\gamma_t v_t` on top of its Coulomb force. Limiting the
+        listed force to the cone gives back the force that acted: on a
+        real drum the per-grain sums then match LIGGGHTS' own total force
+        to 0.01 of a grain's weight, against 0.1 unlimited
+        (``docs/stress.md``).
+
+        Parameters
+        ----------
+        friction : float
+            The sliding friction coefficient of the contacts (``friction.particle_particle``
+            for pairs, ``friction.particle_end_wall`` for the end walls).
+        """
+        if not (isinstance(friction, (int, float)) and np.isfinite(friction) and friction >= 0):
+            raise ValueError(f"friction={friction!r} must be a number >= 0")
+        force = self.force_si
+        if self.n_contacts == 0:
+            return force
+        normal = self.normal()
+        fn = np.einsum("ij,ij->i", force, normal)
+        tangential = force - fn[:, None] * normal
+        magnitude = np.linalg.norm(tangential, axis=1)
+        cap = friction * np.abs(fn)
+        scale = np.where(magnitude > cap, cap / np.where(magnitude > 0, magnitude, 1.0), 1.0)
+        return fn[:, None] * normal + tangential * scale[:, None]
+
     def branch_si(self) -> np.ndarray:
         r"""Pair contacts: the branch vector :math:`\mathbf x_1 - \mathbf x_2` in m, shape (n, 3).
 

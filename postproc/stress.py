@@ -108,6 +108,7 @@ __all__ = [
     "branch_weights",
     "coarse_grain_stress",
     "contact_stress",
+    "friction_from_scene",
     "coarse_grain_stress_frames",
     "point_weights",
     "write_stress_profile",
@@ -428,6 +429,8 @@ def coarse_grain_stress_frames(
     settings: ProfileSettings | None = None,
     wall_contacts: Sequence[ContactFrame] | None = None,
     profile: DepthProfile | None = None,
+    pair_friction: float | None = None,
+    wall_friction: float | None = None,
 ) -> tuple[DepthProfile, StressProfile]:
     """Measure the depth profiles and the stress from frames already read.
 
@@ -449,6 +452,12 @@ def coarse_grain_stress_frames(
         traction is zero and the balance has no wall term.
     profile : DepthProfile, optional
         The profile of these frames with these settings, if already computed.
+    pair_friction, wall_friction : float, optional
+        The sliding friction coefficients of the grain-grain and end-wall
+        contacts. Given, the listed forces are limited to their Coulomb
+        cone (:meth:`~postproc.contacts.ContactFrame.coulomb_limited_force_si`),
+        which LIGGGHTS 3.8's lists need (``docs/stress.md``); None uses
+        the forces as listed.
 
     Returns
     -------
@@ -555,7 +564,8 @@ def coarse_grain_stress_frames(
             p2 = p1 - branch
             x1, z1 = surface.coordinates(p1[:, 0], p1[:, 1])
             x2, z2 = surface.coordinates(p2[:, 0], p2[:, 1])
-            f = ((pair.force_si @ geometry.basis.T) / force_unit) @ rot.T
+            listed = pair.force_si if pair_friction is None else pair.coulomb_limited_force_si(pair_friction)
+            f = ((listed @ geometry.basis.T) / force_unit) @ rot.T
             lf = branch @ rot.T
             sums["con"][u] = contact_stress(kernel, z1, z2, x1, x2, f, lf, a, centers, dz)
         if walls is not None:
@@ -564,7 +574,8 @@ def coarse_grain_stress_frames(
             if wall.n_contacts:
                 point = ((wall.contact_point_si - axis_point) @ geometry.basis.T) / d
                 xw, zw = surface.coordinates(point[:, 0], point[:, 1])
-                fw = ((wall.force_si @ geometry.basis.T) / force_unit) @ rot.T
+                listed = wall.force_si if wall_friction is None else wall.coulomb_limited_force_si(wall_friction)
+                fw = ((listed @ geometry.basis.T) / force_unit) @ rot.T
                 if "mesh" in wall.values:
                     inward = np.where(wall.values["mesh"] < 0.5, 1.0, -1.0)
                 else:
@@ -603,6 +614,7 @@ def coarse_grain_stress_frames(
         "contacts_per_frame": n_pair / n_used,
         "wall_contacts_per_frame": None if walls is None else n_wall / n_used,
         "end_walls": "measured" if walls is not None else "no wall contacts given",
+        "coulomb_limit": {"pair": pair_friction, "wall": wall_friction},
         "drum_thickness": float(thickness),
         "drum_radius": float(drum_radius),
         "theta_deg": float(profile.metadata["theta_deg"]),
@@ -666,40 +678,44 @@ def _columns(sums, n_blocks, centers, dz, thickness, has_walls):
     return columns, value["tensor"], err["tensor"], value["kinetic"]
 
 
-def summarize_balance(z, columns, *, wall_margin: float = 1.5, z_top: float = -0.5) -> dict:
+def summarize_balance(z, columns, *, wall_margin: float = 1.5, z_top: float = -0.5,
+                      flowing_inertial_number: float = 1e-2) -> dict:
     """How well the depth-wise momentum balance closes, over the rows of the bed.
 
     The rows are those below `z_top` and more than `wall_margin` above the
-    deepest row (the drum wall's contacts, which are not listed, act there).
+    deepest row (the drum wall's contacts, which are not listed, act there),
+    split into the flowing rows (inertial number above
+    `flowing_inertial_number`) and the rest, the creeping bed.
 
     Returns
     -------
     dict
-        ``rows``; ``chi2_dof``, the mean squared residual in units of its
-        error; ``max_abs_pull``; ``median_relative``, the median of
-        |residual| / shear_stress; and the residual relative to the shear
-        stress at the deepest row checked (``relative_at_depth``, ``depth``).
+        For ``all``, ``flowing`` and ``bed``: ``rows``, ``z_range``;
+        ``chi2_dof``, the mean squared residual in units of its error;
+        ``max_abs_pull``; ``median_relative``, the median of |residual| /
+        shear_stress; ``median_relative_to_weight``, the median of
+        |residual| / weight_downhill.
     """
     z = np.asarray(z, dtype=np.float64)
     rows = (z < z_top) & (z > z.min() + wall_margin + 1e-9)
-    if not np.any(rows):
-        return {"rows": 0, "chi2_dof": None, "max_abs_pull": None, "median_relative": None,
-                "relative_at_depth": None, "depth": None}
-    residual = columns["balance_residual"][rows]
-    err = columns["balance_residual_err"][rows]
-    pull = _safe_divide(residual, err)
-    shear = np.abs(columns["shear_stress"][rows])
-    relative = _safe_divide(np.abs(residual), shear)
-    deepest = int(np.argmin(z[rows]))
-    return {
-        "rows": int(np.count_nonzero(rows)),
-        "z_range": [float(z[rows].min()), float(z[rows].max())],
-        "chi2_dof": float(np.mean(pull**2)),
-        "max_abs_pull": float(np.max(np.abs(pull))),
-        "median_relative": float(np.median(relative)),
-        "relative_at_depth": float(relative[deepest]),
-        "depth": float(z[rows][deepest]),
-    }
+    flowing = rows & (columns["inertial_number"] > flowing_inertial_number)
+    out = {"flowing_inertial_number": flowing_inertial_number}
+    for name, mask in (("all", rows), ("flowing", flowing), ("bed", rows & ~flowing)):
+        if not np.any(mask):
+            out[name] = {"rows": 0}
+            continue
+        residual = columns["balance_residual"][mask]
+        pull = _safe_divide(residual, columns["balance_residual_err"][mask])
+        out[name] = {
+            "rows": int(np.count_nonzero(mask)),
+            "z_range": [float(z[mask].min()), float(z[mask].max())],
+            "chi2_dof": float(np.mean(pull**2)),
+            "max_abs_pull": float(np.max(np.abs(pull))),
+            "median_relative": float(np.median(_safe_divide(np.abs(residual), np.abs(columns["shear_stress"][mask])))),
+            "median_relative_to_weight": float(np.median(_safe_divide(np.abs(residual),
+                                                                      columns["weight_downhill"][mask]))),
+        }
+    return out
 
 
 def _share_summary(z, columns) -> dict:
@@ -723,6 +739,8 @@ def coarse_grain_stress(
     reader: str = "auto",
     layout: dict | None = None,
     walls: bool = True,
+    pair_friction: float | None = None,
+    wall_friction: float | None = None,
 ) -> tuple[DepthProfile, StressProfile]:
     """Read a run's atom and contact dumps and measure its profiles and stress.
 
@@ -744,6 +762,9 @@ def coarse_grain_stress(
         when `walls`.
     walls : bool
         Read the end-wall contacts (ignored when `layout` says which lists exist).
+    pair_friction, wall_friction : float, optional
+        See :func:`coarse_grain_stress_frames`; :func:`friction_from_scene`
+        reads them from a drumflow ``scene.json``.
 
     Returns
     -------
@@ -764,7 +785,7 @@ def coarse_grain_stress(
     pair = read_contacts(where, "pair", pair_columns)
     wall = read_contacts(where, "wall", wall_columns) if walls else None
     return coarse_grain_stress_frames(frames, pair, geometry, density_si=density_si, settings=settings,
-                                      wall_contacts=wall)
+                                      wall_contacts=wall, pair_friction=pair_friction, wall_friction=wall_friction)
 
 
 def write_stress_profile(profile: DepthProfile, stress: StressProfile, csv_path: str | Path) -> tuple[Path, Path]:
@@ -829,6 +850,27 @@ def density_from_scene(scene_json: str | Path) -> float:
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise StressError(f"{path}: no derived.particle_density_si ({exc})") from None
     return float(value)
+
+
+def friction_from_scene(scene_json: str | Path) -> tuple[float, float | None]:
+    """The grain-grain and grain-end-wall friction coefficients of a drumflow ``scene.json``.
+
+    Raises
+    ------
+    StressError
+        If the file has no ``scene.friction.particle_particle``.
+    """
+    import json
+
+    path = Path(scene_json)
+    if path.is_dir():
+        path = path / "scene.json"
+    try:
+        friction = json.loads(path.read_text())["scene"]["friction"]
+        return float(friction["particle_particle"]), (None if friction.get("particle_end_wall") is None
+                                                      else float(friction["particle_end_wall"]))
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise StressError(f"{path}: no scene.friction.particle_particle ({exc})") from None
 
 
 def layout_from_scene(scene_json: str | Path) -> dict:

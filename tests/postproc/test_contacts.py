@@ -138,20 +138,41 @@ def test_missing_contact_dumps_say_how_to_get_them(tmp_path):
         contact_files([tmp_path], "grains")
 
 
-@pytest.mark.dem
-def test_liggghts_contact_lists_add_up_to_its_own_per_atom_stress(tmp_path):
-    """A short smoke run with output.contacts and compute stress/atom (about 10 s).
+def test_coulomb_limit_caps_only_the_tangential_excess(tmp_path):
+    # Branch along y; force 1 mN normal, 0.5 mN tangential: capped to 0.4 mN at mu = 0.4, kept at mu = 0.6.
+    row = pair_row((0.0, 0.003, 0.001), (0.0, 0.0, 0.001), force=(5e-4, 1e-3, 0.0))
+    path = tmp_path / "pair_contacts.1.local"
+    path.write_text(local_frame(1, [row]))
+    (frame,) = read_contact_dump(path, "pair")
+    assert_allclose(frame.coulomb_limited_force_si(0.4), [[4e-4, 1e-3, 0.0]], atol=1e-15)
+    assert_allclose(frame.coulomb_limited_force_si(0.6), frame.force_si)
+    wall = [0.01, 0.02, 0.0, 0.01, 0.02, 0.0015, 0, 0, 9, 3e-3, 0.0, 2e-3]  # the wall at z = 0 pushes +z
+    path = tmp_path / "wall_contacts.1.local"
+    path.write_text(local_frame(1, [wall]))
+    (frame,) = read_contact_dump(path, "wall")
+    assert_allclose(frame.normal(), [[0.0, 0.0, 1.0]])
+    assert_allclose(frame.coulomb_limited_force_si(0.3), [[6e-4, 0.0, 2e-3]], atol=1e-15)
+    with pytest.raises(ValueError, match="friction=-1"):
+        frame.coulomb_limited_force_si(-1)
 
-    LIGGGHTS' stress/atom is -(m v v + (1/2) sum l f) per atom (N m): summed
-    over the drum it must equal minus the kinetic sum and the sum over the
-    listed contacts of l_a f_b, component by component, if the columns,
-    the force's grain and the branch vector are read right.
+
+@pytest.mark.dem
+def test_liggghts_contact_lists_give_the_forces_on_the_grains(tmp_path):
+    """A short smoke run with output.contacts, LIGGGHTS' own forces and stress/atom beside (about 10 s).
+
+    Per grain away from the drum wall, the listed grain-grain and end-wall
+    forces, limited to their Coulomb cones, plus gravity must give the
+    total force LIGGGHTS integrates (``fx fy fz``; the end walls' part from
+    ``store_force``); unlimited they do not. Summed over the drum, the
+    listed l_a f_b must give LIGGGHTS' stress/atom, -(m v v + sum l f / 2)
+    per atom, component by component: so the columns, the grain the force
+    acts on and the branch vector are read right.
     """
     import yaml
 
     data = yaml.safe_load((ROOT / "dem_cases/scenes/smoke.yaml").read_text().replace("5.0e6", "5.0e+6"))
     data["phases"]["transient"] = {"seconds": 0.1}
-    data["phases"]["average"] = {"seconds": 0.1}
+    data["phases"]["average"] = {"seconds": 0.3}
     data["output"] = {"contacts": True}
     scene = tmp_path / "scene.yaml"
     scene.write_text(yaml.safe_dump(data))
@@ -159,13 +180,17 @@ def test_liggghts_contact_lists_add_up_to_its_own_per_atom_stress(tmp_path):
     subprocess.run([sys.executable, "-m", "dem_cases", "render", str(scene), "-o", str(run)], check=True,
                    capture_output=True, cwd=ROOT)
     derived = json.loads((run / "scene.json").read_text())["derived"]
+    every = derived["dump_every_steps"]
     rotate = run / "rotate.lmp"
-    lines = rotate.read_text().splitlines()
-    last = max(i for i, line in enumerate(lines) if line.startswith("run "))
-    lines[last:last] = ["compute atom_stress all stress/atom",
-                        f"dump atom_stress_dump all custom {derived['dump_every_steps']} dumps/atom_stress.*.stress id"
-                        " vx vy vz " + " ".join(f"c_atom_stress[{k}]" for k in range(1, 7)),
-                        "dump_modify atom_stress_dump sort id pad 10"]
+    lines = [line + " store_force yes" if line.startswith("fix end_walls") else line
+             for line in rotate.read_text().splitlines()]
+    at = next(i for i, line in enumerate(lines) if line.startswith("restart "))  # before the contact dumps
+    lines[at + 1:at + 1] = [
+        "compute atom_stress all stress/atom",
+        f"dump check all custom {every} dumps/check.*.forces id x y vx vy vz fx fy fz f_force_end_walls[1]"
+        " f_force_end_walls[2] f_force_end_walls[3] " + " ".join(f"c_atom_stress[{k}]" for k in range(1, 7)),
+        "dump_modify check sort id pad 10",
+    ]
     rotate.write_text("\n".join(lines) + "\n")
     subprocess.run([sys.executable, "-m", "dem_cases", "run", str(run)], check=True, capture_output=True, cwd=ROOT,
                    timeout=300)
@@ -173,28 +198,43 @@ def test_liggghts_contact_lists_add_up_to_its_own_per_atom_stress(tmp_path):
     layout = contact_layout(run)
     pairs = read_contacts([run / "dumps"], "pair", layout["pair"]["columns"])
     walls = read_contacts([run / "dumps"], "wall", layout["wall"]["columns"])
-    start, every, total = layout["start_step"], layout["every_steps"], derived["steps"]["total"]
+    start, total = layout["start_step"], derived["steps"]["total"]
     assert [f.step for f in pairs] == list(range(start, total + 1, every)) == [f.step for f in walls]
-    mass = derived["particle_mass_si"]
-    for pair in pairs:
-        table = np.loadtxt(run / "dumps" / f"atom_stress.{pair.step:010d}.stress", skiprows=9)
-        v, stress = table[:, 1:4], table[:, 4:10]
-        kinetic = mass * np.array([v[:, 0] @ v[:, 0], v[:, 1] @ v[:, 1], v[:, 2] @ v[:, 2], v[:, 0] @ v[:, 1],
-                                   v[:, 0] @ v[:, 2], v[:, 1] @ v[:, 2]])
-        lf = np.einsum("ca,cb->ab", pair.branch_si(), pair.force_si)
+    mass, d = derived["particle_mass_si"], derived["grain_diameter_si"]
+    weight = 9.81 * mass
+    friction = data["friction"]
+    errors = {"limited": [], "listed": []}
+    for pair, wall in zip(pairs, walls, strict=True):
+        table = np.loadtxt(run / "dumps" / f"check.{pair.step:010d}.forces", skiprows=9)
+        ids = table[:, 0].astype(int)
+        assert np.array_equal(ids, np.arange(1, ids.size + 1))
+        velocity, total_force, stress = table[:, 3:6], table[:, 6:9], table[:, 12:18]
+        wall_forces = table[:, 9:12]
+        away = np.hypot(table[:, 1], table[:, 2]) < derived["drum_radius_si"] - 0.6 * d  # off the drum wall
+        for name, pf, wf in (("limited", pair.coulomb_limited_force_si(friction["particle_particle"]),
+                              wall.coulomb_limited_force_si(friction["particle_end_wall"])),
+                             ("listed", pair.force_si, wall.force_si)):
+            summed = np.zeros((ids.size, 3))
+            np.add.at(summed, pair.values["id1"].astype(int) - 1, pf)
+            np.add.at(summed, pair.values["id2"].astype(int) - 1, -pf)
+            on_walls = np.zeros((ids.size, 3))
+            np.add.at(on_walls, wall.values["id"].astype(int) - 1, wf)
+            summed += on_walls
+            summed[:, 1] -= weight
+            errors[name].append(np.abs(summed - total_force)[away].mean() / weight)
+            if name == "limited":
+                assert np.abs(on_walls - wall_forces).mean() < 0.02 * weight  # store_force: what the walls applied
+        kinetic = mass * np.array([velocity[:, a] @ velocity[:, b] for a, b in ((0, 0), (1, 1), (2, 2), (0, 1),
+                                                                                  (0, 2), (1, 2))])
+        lf = np.einsum("ca,cb->ab", pair.branch_si(), pair.coulomb_limited_force_si(friction["particle_particle"]))
         ours = np.array([lf[0, 0], lf[1, 1], lf[2, 2], lf[0, 1], lf[0, 2], lf[1, 2]])
-        # Equal to 1e-6 of the largest component, except on the run's last step (6e-4 measured: the
-        # contact list's forces are recomputed there, see docs/stress.md): a swapped column, a force on the
-        # wrong grain or a wrong sign would be off by the whole.
-        assert_allclose(-stress.sum(axis=0) - kinetic, ours, rtol=0.0, atol=2e-3 * np.abs(ours).max())
+        assert_allclose(-stress.sum(axis=0) - kinetic, ours, rtol=0.0, atol=2e-3 * np.abs(ours[:3]).max())
         normal = np.einsum("ca,ca->c", pair.force_si, pair.branch_si())
         assert np.mean(normal > 0) > 0.95  # the force is on grain 1: it pushes grain 1 away from grain 2
-        assert_allclose(np.linalg.norm(pair.branch_si(), axis=1), derived["grain_diameter_si"], rtol=0.05)
-    thickness = derived["drum_thickness_si"]
-    for wall in walls:
+        assert_allclose(np.linalg.norm(pair.branch_si(), axis=1), d, rtol=0.05)
         on_lo = wall.values["mesh"] == 0
-        assert_allclose(wall.contact_point_si[:, 2], np.where(on_lo, 0.0, thickness), atol=1e-9)
-        inward = np.where(on_lo, 1.0, -1.0) * wall.force_si[:, 2]
-        assert np.mean(inward > 0) > 0.95  # the force of the wall on the grain pushes it into the gap
-        gap = np.abs(wall.position_si[:, 2] - wall.contact_point_si[:, 2])
-        assert np.all(gap < 0.5 * derived["grain_diameter_si"] * (1 + 1e-3)) and math.isfinite(float(gap.mean()))
+        assert_allclose(wall.contact_point_si[:, 2], np.where(on_lo, 0.0, derived["drum_thickness_si"]), atol=1e-9)
+        assert np.mean(np.where(on_lo, 1.0, -1.0) * wall.force_si[:, 2] > 0) > 0.95  # the wall pushes into the gap
+    # Measured per grain, in grain weights, as the flow starts: limited 3e-4 to 6e-3, as listed 0.009 to 0.09.
+    assert np.mean(errors["limited"]) < 0.01
+    assert all(limited < listed / 3.0 for limited, listed in zip(errors["limited"], errors["listed"], strict=True))

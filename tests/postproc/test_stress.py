@@ -220,7 +220,7 @@ def test_hydrostatic_bed_pressure_equals_the_overburden(hydrostatic):
 
 def test_hydrostatic_bed_closes_its_momentum_balance(hydrostatic):
     profile, stress = hydrostatic
-    balance = stress.metadata["momentum_balance"]
+    balance = stress.metadata["momentum_balance"]["all"]
     assert balance["rows"] > 10
     assert balance["chi2_dof"] < 4.0 and balance["median_relative"] < 0.02
     assert np.all(stress["wall_share"] == 0.0)
@@ -235,7 +235,7 @@ def test_end_walls_carry_their_known_share(walled):
     err = stress["wall_share_err"][rows]
     assert np.all(np.abs(stress["wall_share"][rows] - share) < 4.0 * err + 0.01)
     assert_allclose(stress["shear_stress"][rows], (1.0 - share) * stress["weight_downhill"][rows], rtol=0.03)
-    balance = stress.metadata["momentum_balance"]
+    balance = stress.metadata["momentum_balance"]["all"]
     assert balance["chi2_dof"] < 4.0 and balance["median_relative"] < 0.03
     assert np.all(stress["wall_shear_traction"][rows] < 0)  # the walls hold the grains back
     # The walls' normal stress is the pressure at the grains' depth.
@@ -249,7 +249,7 @@ def test_balance_residual_shows_a_missing_wall(walled):
     """Leaving out the wall contacts must break the balance: the check can fail."""
     frames, pairs, walls, geometry = lattice_bed(periodic=False, alpha=0.6)
     _, stress = coarse_grain_stress_frames(frames, pairs, geometry, density_si=DENSITY_SI, settings=LATTICE_SETTINGS)
-    balance = stress.metadata["momentum_balance"]
+    balance = stress.metadata["momentum_balance"]["all"]
     assert balance["median_relative"] > 0.2 and balance["chi2_dof"] > 25.0
 
 
