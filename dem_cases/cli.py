@@ -3,7 +3,10 @@
 Commands
 --------
 check SCENE.yaml
-    Validate a scene and print its particle count, time step and steps.
+    Validate a scene and print its particle count, time step and steps, the
+    flow regime it is predicted to fall in (with the numbers that decide it),
+    its estimated cost in core-hours, and a warning for each reason the
+    Bonamy-Mills model will not describe it (:mod:`dem_cases.regimes`).
 render SCENE.yaml -o RUNDIR
     Write the LIGGGHTS decks, meshes and ``scene.json`` into RUNDIR.
 run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR]
@@ -20,6 +23,7 @@ from pathlib import Path
 
 from dem_cases.deck import DUMP_PATTERN, render_deck, stage_run_folder
 from dem_cases.runner import run_case, run_lock
+from dem_cases.regimes import estimate_cost, predict_regime
 from dem_cases.schedule import plan_schedule
 from dem_cases.spec import load_scene
 from drumflow_base.cli import ArgumentParser, run_cli
@@ -62,19 +66,63 @@ def build_parser() -> ArgumentParser:
     return parser
 
 
+def _numbers_line(numbers: dict) -> str:
+    n = numbers
+    return (f"Froude number Omega^2 H = {n['froude']:.3g}; the drum turns {n['revolutions']:.3g} revolutions"
+            f" ({n['rotation_before_average_rad']:.3g} rad before averaging, {n['rotation_averaged_rad']:.3g} rad"
+            f" averaged); {n['grains_across_drum']:g} grains across the drum, a bed {n['bed_depth']:.3g} d deep at"
+            f" the centre, a gap of {n['layers_across_gap']:g} d; R = {n['flowing_layer_thickness']:.3g} d by Eq. 17"
+            f" (H/R = {n['radius_over_layer']:.3g}, R/lambda = {n['layer_over_lambda']:.3g}); time step"
+            f" {n['timestep_fraction_rayleigh']:.3g} of the Rayleigh time, {n['timestep_fraction_hertz']:.3g} of"
+            " the Hertz time")
+
+
+def check_scene(path: Path, stream=None) -> dict:
+    """Validate a scene and print its steps, predicted regime, cost and warnings.
+
+    Returns
+    -------
+    dict
+        The summary printed as JSON after the readable lines.
+
+    Raises
+    ------
+    SceneError
+        If the scene does not validate or cannot run (one line, via the CLI).
+    """
+    stream = stream or sys.stdout
+    scene = load_scene(path)
+    schedule = plan_schedule(scene)
+    prediction = predict_regime(scene, schedule)
+    cost = estimate_cost(scene, schedule)
+    summary = {
+        "particle_count": schedule.insertion.particle_count,
+        "timestep_si": schedule.timestep_si,
+        "steps": {"fill": schedule.fill, "transient": schedule.transient,
+                  "average": schedule.average, "total": schedule.total},
+        "regime": prediction.to_dict(),
+        "cost": {"core_hours": cost.core_hours, "core_seconds": cost.core_seconds,
+                 "particle_steps": cost.particle_steps,
+                 "particle_steps_per_core_second": cost.particle_steps_per_core_second},
+    }
+    lines = [
+        f"{path}: valid scene",
+        f"regime: {prediction.regime} ({prediction.reason})",
+        f"numbers: {_numbers_line(prediction.numbers)}",
+        f"cost: {cost.describe()}",
+    ]
+    lines += [f"warning: {text}" for text in prediction.warnings]
+    if prediction.model_applies:
+        lines.append("model: the Bonamy-Mills model applies (a steady rolling flow, flat at the centre)")
+    print("\n".join(lines), file=stream)
+    print(json.dumps(summary, indent=2), file=stream)
+    return summary
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "check":
-        scene = load_scene(args.scene)
-        schedule = plan_schedule(scene)
-        summary = {
-            "particle_count": schedule.insertion.particle_count,
-            "timestep_si": schedule.timestep_si,
-            "steps": {"fill": schedule.fill, "transient": schedule.transient,
-                      "average": schedule.average, "total": schedule.total},
-        }
-        print(f"{args.scene}: valid scene")
-        print(json.dumps(summary, indent=2))
+        check_scene(args.scene)
     elif args.command == "render":
         scene = load_scene(args.scene)
         path = render_deck(scene, args.output, dump_format=args.dump_format)

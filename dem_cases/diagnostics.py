@@ -33,6 +33,9 @@ series over the averaging phase:
 - ``rolling`` otherwise. The S-shaped surface of ``cascading`` is not seen in
   these series; ``benchmarks/stability.py`` measures it from the dumps.
 
+and the flag ``slipping``, a bed that slides on the drum wall (wall slip
+ratio under :data:`SLIPPING_RATIO`).
+
 The thresholds were calibrated on real runs (``docs/stability.md``).
 """
 
@@ -74,6 +77,9 @@ CENTRIFUGING_RATIO = 0.3
 CATARACTING_RATIO = 0.85
 """Centroid distance ratio below which grains fly across the drum (cataracting)."""
 
+SLIPPING_RATIO = 0.8
+"""Wall slip ratio below which the bed slides on the drum wall (measured: a bed under 6 d deep)."""
+
 MIN_WINDOW_SPANS = 3
 """Fewest spans of RATE_WINDOW in the averaging window for a regime to be measured at all."""
 
@@ -87,10 +93,14 @@ class MeasuredRegime:
     reason: str
     """One line: why this regime, with the numbers."""
     measures: dict = field(default_factory=dict)
+    flags: tuple[str, ...] = ()
+    """``slipping``: the bed slides on the drum wall instead of turning with it."""
 
     def to_dict(self) -> dict:
         """Plain data for ``diagnostics.json``."""
-        return asdict(self)
+        data = asdict(self)
+        data["flags"] = list(self.flags)
+        return data
 
 
 def _empty_rise_statistics(spans: float) -> dict:
@@ -185,8 +195,8 @@ def theta_rise_statistics(time, theta_deg, omega: float, window: float = RATE_WI
     }
 
 
-def measure_flow_regime(time, theta_deg, centroid_distance, *, omega: float,
-                        settled_distance: float) -> MeasuredRegime:
+def measure_flow_regime(time, theta_deg, centroid_distance, *, omega: float, settled_distance: float,
+                        wall_slip: float | None = None) -> MeasuredRegime:
     """The flow regime of a run, from its theta and centroid series over the averaging phase.
 
     Parameters
@@ -199,13 +209,16 @@ def measure_flow_regime(time, theta_deg, centroid_distance, *, omega: float,
         Drum rotation rate (sqrt(g/d)).
     settled_distance : float
         The centroid's distance from the axis in the settled, level bed (d).
+    wall_slip : float, optional
+        The mean wall slip ratio over the window; below :data:`SLIPPING_RATIO`
+        the run is flagged ``slipping``.
 
     Returns
     -------
     MeasuredRegime
         With ``measures`` holding :func:`theta_rise_statistics`, the
-        ``centroid_distance_ratio`` (mean distance over the settled one) and
-        ``revolutions_averaged``.
+        ``centroid_distance_ratio`` (mean distance over the settled one),
+        ``revolutions_averaged`` and, if given, ``wall_slip_ratio``.
 
     Examples
     --------
@@ -219,28 +232,64 @@ def measure_flow_regime(time, theta_deg, centroid_distance, *, omega: float,
     ratio = float(np.mean(centroid_distance) / settled_distance) if settled_distance > 0 and t.size else 0.0
     measures["centroid_distance_ratio"] = ratio
     measures["revolutions_averaged"] = float(omega * (t[-1] - t[0]) / (2.0 * math.pi)) if t.size else 0.0
+    regime, reason = _classify(measures)
+    flags = []
+    if wall_slip is not None:
+        measures["wall_slip_ratio"] = float(wall_slip)
+        if regime != "centrifuging" and wall_slip < SLIPPING_RATIO:
+            flags.append("slipping")
+            reason += (f"; the bed slips on the drum wall (wall slip ratio {wall_slip:.2f} < {SLIPPING_RATIO}),"
+                       " so it is not carried round as the model's drum boundary assumes")
+    return MeasuredRegime(regime, reason, measures, tuple(flags))
+
+
+def _classify(measures: dict) -> tuple[str, str]:
     skew, rigid, count = (measures["theta_rate_skewness"], measures["rigid_rise_fraction"],
                           measures["avalanche_count"])
+    ratio = measures["centroid_distance_ratio"]
     if measures["spans"] < MIN_WINDOW_SPANS:
-        return MeasuredRegime("unresolved", f"the averaging window lasts {measures['spans']:.2g} spans of"
-                              f" {RATE_WINDOW:g} sqrt(d/g); at least {MIN_WINDOW_SPANS} are needed to tell"
-                              " a sawtooth from steady flow", measures)
+        return "unresolved", (f"the averaging window lasts {measures['spans']:.2g} spans of {RATE_WINDOW:g}"
+                              f" sqrt(d/g); at least {MIN_WINDOW_SPANS} are needed to tell a sawtooth from steady flow")
     if ratio < CENTRIFUGING_RATIO:
-        return MeasuredRegime("centrifuging", f"the bed's centroid sits at {ratio:.2f} of its settled distance"
-                              f" from the axis (< {CENTRIFUGING_RATIO}): the grains ride round on the wall", measures)
+        return "centrifuging", (f"the bed's centroid sits at {ratio:.2f} of its settled distance from the axis"
+                                f" (< {CENTRIFUGING_RATIO}): the grains ride round on the wall")
     if ratio < CATARACTING_RATIO:
-        return MeasuredRegime("cataracting", f"the bed's centroid moved in to {ratio:.2f} of its settled distance"
-                              f" from the axis (< {CATARACTING_RATIO}): grains fly across the drum", measures)
+        return "cataracting", (f"the bed's centroid moved in to {ratio:.2f} of its settled distance from the axis"
+                               f" (< {CATARACTING_RATIO}): grains fly across the drum")
     if rigid > STATIC_RIGID_FRACTION and count == 0:
-        return MeasuredRegime("static", f"theta rose with the drum {100 * rigid:.0f}% of the window and never"
-                              " fell: the bed turned as a solid and did not flow", measures)
+        return "static", (f"theta rose with the drum {100 * rigid:.0f}% of the window and never fell: the bed"
+                          " turned as a solid and did not flow")
     if skew < AVALANCHE_SKEWNESS and rigid > AVALANCHE_RIGID_FRACTION and count >= 1:
-        return MeasuredRegime("avalanching", f"theta is a sawtooth: it rose with the drum {100 * rigid:.0f}% of the"
-                              f" window and fell in {count} avalanche(s) of {measures['avalanche_drop_deg']:.1f} deg"
-                              f" (rate skewness {skew:.2f} < {AVALANCHE_SKEWNESS})", measures)
-    return MeasuredRegime("rolling", f"theta held steady (rate skewness {skew:.2f}, rising with the drum"
-                          f" {100 * rigid:.0f}% of the window) and the centroid stayed at {ratio:.2f} of its"
-                          " settled distance", measures)
+        return "avalanching", (f"theta is a sawtooth: it rose with the drum {100 * rigid:.0f}% of the window and"
+                               f" fell in {count} avalanche(s) of {measures['avalanche_drop_deg']:.1f} deg"
+                               f" (rate skewness {skew:.2f} < {AVALANCHE_SKEWNESS})")
+    return "rolling", (f"theta held steady (rate skewness {skew:.2f}, rising with the drum {100 * rigid:.0f}% of"
+                       f" the window) and the centroid stayed at {ratio:.2f} of its settled distance")
+
+
+def predicted_flow_regime(scene: dict) -> dict:
+    """The regime :mod:`dem_cases.regimes` predicted for the run's scene, beside the measured one.
+
+    Parameters
+    ----------
+    scene : dict
+        ``scene.json["scene"]``.
+
+    Returns
+    -------
+    dict
+        :meth:`dem_cases.regimes.Prediction.to_dict`; for a scene that does
+        not validate (a run rendered outside the schema, as the stability
+        benchmark does), ``regime`` is None and ``reason`` says why.
+    """
+    from dem_cases.errors import SceneError
+    from dem_cases.regimes import predict_regime
+    from dem_cases.spec import parse_scene
+
+    try:
+        return predict_regime(parse_scene(scene, source="scene.json")).to_dict()
+    except SceneError as exc:
+        return {"regime": None, "reason": f"not predicted: {exc}", "flags": [], "warnings": [], "numbers": {}}
 
 
 def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
@@ -308,7 +357,8 @@ def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
                                                     settled=settled_fill)
     regime = measure_flow_regime([series["time"][i] for i in steady], [series["theta_deg"][i] for i in steady],
                                  [series["centroid_distance"][i] for i in steady], omega=data["derived"]["omega"],
-                                 settled_distance=series["centroid_distance"][settled[-1]])
+                                 settled_distance=series["centroid_distance"][settled[-1]],
+                                 wall_slip=mean("wall_slip"))
     particle_steps = sum(loop.atoms * loop.steps for loop in loops)
     loop_time = sum(loop.seconds for loop in loops)
     return {
@@ -327,7 +377,9 @@ def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
         "steady_window": [series["time"][steady[0]], series["time"][steady[-1]]],
         "flow_regime": regime.regime,
         "flow_regime_reason": regime.reason,
+        "flow_regime_flags": list(regime.flags),
         "flow_regime_measures": regime.measures,
+        "flow_regime_predicted": predicted_flow_regime(scene),
         "timestep_fraction_rayleigh": derived["timestep_fraction_rayleigh"],
         "timestep_fraction_hertz": derived["timestep_fraction_hertz"],
         "particle_steps_per_second": particle_steps / loop_time if loop_time > 0 else 0.0,

@@ -43,6 +43,9 @@ from dem_cases.errors import SceneError
 
 SCENES_DIR = Path(__file__).parent / "scenes"
 
+MIN_GRAINS = 10
+"""Fewest grains a scene may hold: fewer is not a bed (the 10 and 11 of the smallest runs slid on the wall)."""
+
 PositiveFloat = Annotated[float, Field(gt=0)]
 Friction = Annotated[float, Field(ge=0)]
 
@@ -218,6 +221,42 @@ class Scene(_Strict):
                 f" of {fraction:.3f} Hertz contact times at the impact speed"
                 f" {times.impact_speed_si:.3g} m/s; allowed: <= {allowed:.4g}"
                 f" ({physics.HERTZ_BOUND} of the Hertz time)"
+            )
+            raise ValueError(msg)
+        return self
+
+    @model_validator(mode="after")
+    def _fill_region_holds_a_grain(self) -> "Scene":
+        # The fill drops whole grains into a cylinder one grain in from the drum
+        # wall, keeping half a neighbour skin clear of each end wall; LIGGGHTS
+        # stops at step 0 when that region is narrower than a grain (measured:
+        # W = 1.1 d and H = 1.5 d stop, W = 1.25 d and H = 2 d run; docs/stability.md).
+        drum = self.drum
+        least = 1.0 + (0.0 if drum.end_walls == "periodic" else physics.NEIGHBOR_SKIN)
+        if drum.thickness < least:
+            region = drum.thickness - least + 1.0
+            msg = (
+                f"drum.thickness={drum.thickness!r} leaves a fill region {region:.3g} d wide between"
+                f" {drum.end_walls} end walls, narrower than a grain, so the fill cannot place one;"
+                f" allowed: >= {least:g}"
+            )
+            raise ValueError(msg)
+        if drum.radius <= 1.5:
+            msg = (
+                f"drum.radius={drum.radius!r} leaves a fill region {2.0 * (drum.radius - 1.0):.3g} d across inside"
+                " the drum, no wider than a grain, so the fill cannot place one; allowed: > 1.5"
+            )
+            raise ValueError(msg)
+        return self
+
+    @model_validator(mode="after")
+    def _enough_grains(self) -> "Scene":
+        # Measured: the smallest beds that ran (10 and 11 grains) slid on the wall
+        # instead of turning with it; fewer is not a bed (docs/stability.md).
+        if self.particle_count < MIN_GRAINS:
+            msg = (
+                f"drum.fill_fraction={self.drum.fill_fraction!r} fills the drum with {self.particle_count} grains;"
+                f" allowed: a fill of at least {MIN_GRAINS} grains"
             )
             raise ValueError(msg)
         return self

@@ -12,6 +12,7 @@ from dem_cases import diagnostics as dg
 from dem_cases.diagnostics import compute_diagnostics, measure_flow_regime, theta_rise_statistics
 from dem_cases.logs import ThermoRow
 from dem_cases.regimes import REGIMES
+from dem_cases.spec import builtin_scene, load_scene
 
 SPACING = 0.5  # the thermo interval, sqrt(d/g)
 
@@ -108,8 +109,9 @@ def test_the_measured_regimes_are_the_predicted_ones_and_unresolved():
 @given(omega=st.floats(0.0005, 0.008), period=st.floats(0.08, 0.3), drop=st.floats(5.0, 30.0),
        noise=st.floats(0.0, 0.5), seed=st.integers(0, 1000))
 def test_any_clear_sawtooth_is_found(omega, period, drop, noise, seed):
-    # Clear: theta falls by 4.6 deg or more, the rise lasts at least three times the drop, and the
-    # noise of one thermo line is at most half of the rise over one rate window.
+    # Clear: theta falls by 4.6 deg or more, the rise lasts at least three rate windows and three times
+    # the drop, and the noise of one thermo line is at most half of the rise over one rate window.
+    period = max(period, 3 * dg.RATE_WINDOW * omega)
     drop = min(drop, period / omega / 3)
     t, theta = sawtooth(omega, period_rad=period, drop_time=drop,
                         noise_deg=noise * math.degrees(omega * dg.RATE_WINDOW), seed=seed)
@@ -150,17 +152,42 @@ def test_compute_diagnostics_writes_the_measured_regime_of_a_sawtooth_run():
     for k, angle in enumerate(np.radians(theta)):
         rows.append(ThermoRow(step=start + 10 * (k + 1), atoms=346, ke=1e-6, bed_x=distance * math.sin(angle),
                               bed_y=-distance * math.cos(angle), wall_slip=0.9))
-    data = {"derived": derived, "scene": {"drum": {"fill_fraction": 0.5}}}
+    scene = load_scene(builtin_scene("smoke")).to_dict()
+    scene["drum"]["omega"] = omega
+    scene["phases"].update(transient={"seconds": 8.0}, average={"seconds": 8.0})
+    data = {"derived": derived, "scene": scene}
     out = compute_diagnostics(data, rows, [], resumed_from=[], wall_time_s=1.0, nprocs=1)
     assert out["flow_regime"] == "avalanching", out["flow_regime_reason"]
+    assert out["flow_regime_flags"] == []  # wall slip 0.9
     assert out["flow_regime_measures"]["avalanche_count"] >= 4
     assert_allclose(out["flow_regime_measures"]["centroid_distance_ratio"], 1.0, rtol=1e-9)
     assert_allclose(out["series"]["centroid_distance"][-1], 4.2, rtol=1e-9)
     assert out["flow_regime_measures"]["revolutions_averaged"] == pytest.approx(
         omega * (t[-1] - t[0] + SPACING) / (2 * math.pi), rel=0.02)
+    # the scene predicted the same: Fr = 0.002^2 * 10 = 4e-5
+    assert out["flow_regime_predicted"]["regime"] == "avalanching"
+    assert out["flow_regime_predicted"]["numbers"]["froude"] == pytest.approx(4e-5)
+
+
+def test_a_scene_outside_the_schema_is_measured_but_not_predicted():
+    scene = load_scene(builtin_scene("smoke")).to_dict()
+    scene["numerics"]["timestep_fraction"] = 0.5
+    predicted = dg.predicted_flow_regime(scene)
+    assert predicted["regime"] is None
+    assert predicted["reason"].startswith("not predicted: scene.json: numerics.timestep_fraction=0.5")
 
 
 def test_the_thresholds_are_ordered():
     assert dg.CENTRIFUGING_RATIO < dg.CATARACTING_RATIO < 1.0
     assert dg.AVALANCHE_RIGID_FRACTION < dg.STATIC_RIGID_FRACTION < 1.0
     assert dg.RIGID_RATE_BAND[0] < 1.0 < dg.RIGID_RATE_BAND[1]
+
+
+@pytest.mark.parametrize(("slip", "flagged"), [(0.6, True), (0.79, True), (0.9, False), (None, False)])
+def test_a_bed_sliding_on_the_wall_is_flagged_slipping(slip, flagged):
+    t, theta = steady(n=200)
+    regime = measure_flow_regime(t, theta, np.full(t.size, 4.0), omega=0.03, settled_distance=4.0, wall_slip=slip)
+    assert regime.regime == "rolling"
+    assert ("slipping" in regime.flags) is flagged
+    assert ("slips on the drum wall" in regime.reason) is flagged
+    assert regime.to_dict()["flags"] == (["slipping"] if flagged else [])

@@ -1,0 +1,361 @@
+r"""The flow regime a scene will fall in, and what it will cost, predicted before it runs.
+
+Bonamy & Mills describe a steady *rolling* flow with a flat free surface at
+the centre of a large drum, with :math:`H \gg R \gg \lambda` (drum radius,
+flowing-layer thickness, screening length). This module owns the numbers of
+a scene that say whether it will give such a flow, and the boundaries,
+measured with real LIGGGHTS runs (``benchmarks/stability.py``, the numbers
+in ``docs/stability.md``), beyond which it will not:
+
+- by the Froude number :math:`\mathrm{Fr} = \Omega^2 H` (in the project's
+  units, the centripetal acceleration of the wall over g): ``avalanching``
+  (discrete avalanches, a sawtooth in theta), ``rolling``, ``cascading``
+  (an S-shaped surface), ``cataracting`` (grains fly across the drum) and
+  ``centrifuging`` (the bed rides round on the wall);
+- by how far the drum turns: ``static``, a drum that never turns far enough
+  to tilt its bed to the first avalanche;
+- flags that hold in any regime: ``single_layer`` (a gap too narrow for two
+  grains side by side), ``thin_bed`` (a bed only a few grains deep),
+  ``thick_layer`` (R not small against H), ``layer_within_lambda`` (R not
+  large against lambda), ``short_transient`` (the bed is still tilting when
+  the averaging starts), ``few_avalanches``, ``near_avalanching``
+  (intermittent avalanches), ``fill_off_half``. Restitution 0.1-0.99 was
+  measured to leave the bed rolling (theta 3 deg lower at 0.99), so it sets
+  no flag.
+
+The measured regime of a finished run, named the same way, is in
+``diagnostics.json`` (:func:`dem_cases.diagnostics.measure_flow_regime`).
+
+The cost is the scene's particle count times its step count (from
+:func:`dem_cases.schedule.plan_schedule`) over the throughput measured on
+one core (``benchmarks/results/dem_throughput*.csv``, ``docs/benchmarks.md``).
+
+Units as everywhere in drumflow: lengths in d, times in sqrt(d/g), Omega in
+sqrt(g/d).
+"""
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from dem_cases import physics
+from dem_cases.schedule import Schedule, plan_schedule
+from dem_cases.spec import Scene
+
+REGIMES = ("static", "avalanching", "rolling", "cascading", "cataracting", "centrifuging")
+"""The regimes, from the slowest drum to the fastest; a measured run may also be ``unresolved``."""
+
+MODEL_REGIMES = ("rolling",)
+"""The regimes the Bonamy-Mills model describes."""
+
+# --- boundaries, measured (docs/stability.md) ---------------------------------------------
+
+FROUDE_ROLLING = 1.0e-3
+"""Froude number Omega^2 H above which the bed rolls instead of avalanching (H = 10 d: avalanches up to 4.9e-4)."""
+
+FROUDE_STEADY = 2.25e-3
+"""Froude number from which the rolling is steady; between FROUDE_ROLLING and this, avalanches come and go."""
+
+FROUDE_CASCADING = 0.03
+"""Froude number above which the free surface is S-shaped (cascading).
+
+Measured at H = 10 d: the cubic part of the surface across 90% of its chord
+was 0.01-0.03 H up to Fr = 0.009, 0.05 H at 0.025 and 0.08 H at 0.049, where
+the chord was 3.6 deg steeper than the centre.
+"""
+
+FROUDE_CATARACTING = 0.6
+"""Froude number above which grains fly across the drum (cataracting): at H = 10 d the bed's centroid moved
+in to 0.88 of its settled distance at Fr = 0.4 and to 0.54 at 0.9."""
+
+FROUDE_CENTRIFUGING = 1.5
+"""Froude number above which the bed rides round on the wall (centrifuging): centroid at 0.54 of its
+settled distance at Fr = 0.9, 0.07 at 2.5 (H = 10 d)."""
+
+TIMESTEP_BLOWUP_HERTZ = 0.359
+"""Smallest time step, as a fraction of the Hertz time at the impact speed, at which a run lost grains.
+
+Measured for E = 5e6, 5e7 and 5e8 Pa: grains were lost, during the fill,
+from 0.388, 0.411 and 0.359 of the Hertz time (0.75, 1.0 and 1.1 of the
+Rayleigh time); 0.362, 0.370 and 0.327 finished. The bed at rest heats up
+(kinetic energy above 1e-6 m g d per grain) from 0.2-0.26 of the Hertz time.
+The scene's caps (:data:`dem_cases.physics.HERTZ_BOUND`, ``RAYLEIGH_BOUND``)
+stay below both.
+"""
+
+TIMESTEP_BLOWUP_RAYLEIGH = 0.75
+"""Smallest time step, as a fraction of the Rayleigh time, at which a run lost grains (E = 5e6 Pa; stiffer grains
+lose them only from 1.0-1.1: the Hertz time is the scale that holds)."""
+
+FIRST_AVALANCHE_ANGLE = 0.86
+"""Drum rotation (rad) that tilts a level bed to its first avalanche (measured, H = 10 d, Omega = 0.002)."""
+
+AVALANCHE_ANGLE = 0.15
+"""Drum rotation (rad) between two avalanches: their measured fall, 8.5-17 deg at H = 10 d."""
+
+SINGLE_LAYER_GAP = 2.0
+"""Gap W (d) below which two grains cannot sit side by side across it."""
+
+THIN_BED_DEPTH = 6.0
+"""Depth (d) of the level bed at the drum centre below which the bed slides on the wall.
+
+Measured at Froude 0.009 (benchmarks/results/stability.csv): half-filled
+drums 2.5-4 d deep slipped (wall slip ratio 0.48-0.68, theta wandering by
+6.6-7.7 deg), 6 d deep did not (0.82); a bed filling 0.2 of an H = 10 d drum,
+5.1 d deep, slipped (0.60), one filling 0.3, 6.8 d deep, did not (0.81).
+"""
+
+FILL_RANGE = (0.3, 0.7)
+"""Fill fractions within which the bed is carried by the wall and flat at the centre (measured at H = 10 d)."""
+
+# --- the model's scales ---------------------------------------------------------------------
+
+SHEAR_RATE = 0.65
+"""gamma0 (sqrt(g/d)) used to predict R by Eq. 17: measured in the paper-scale drum (0.650, docs/benchmarks.md)."""
+
+SCREENING_LENGTH = 2.85
+"""lambda (d) against which R is compared: measured in the paper-scale drum (docs/benchmarks.md)."""
+
+SCALE_SEPARATION = 3.0
+"""H/R below which R is not small against H."""
+
+# --- cost -------------------------------------------------------------------------------------
+
+THROUGHPUT = ((1414, 4.50e6), (5720, 3.86e6), (20211, 3.18e6))
+"""Measured particle-steps per core-second of the deck on one rank, by grain count (medians).
+
+From ``benchmarks/results/dem_throughput.csv`` (default drum),
+``dem_throughput_h40.csv`` and ``dem_throughput_paper.csv``; between the
+points it is interpolated in log N, outside them held at the end value.
+"""
+
+
+@dataclass(frozen=True)
+class Cost:
+    """The estimated cost of a scene's run on one core."""
+
+    particles: int
+    steps: int
+    particle_steps_per_core_second: float
+
+    @property
+    def particle_steps(self) -> float:
+        """Particles times steps: an upper bound, since the drum fills during the first phase."""
+        return float(self.particles) * self.steps
+
+    @property
+    def core_seconds(self) -> float:
+        return self.particle_steps / self.particle_steps_per_core_second
+
+    @property
+    def core_hours(self) -> float:
+        return self.core_seconds / 3600.0
+
+    def describe(self) -> str:
+        """One line: the core-hours and how they were reckoned."""
+        return (f"{self.core_hours:.3g} core-hours ({self.core_seconds:,.0f} core-s): {self.particles:,} grains"
+                f" x {self.steps:,} steps = {self.particle_steps:.3g} particle-steps at"
+                f" {self.particle_steps_per_core_second:.3g} per core-second (measured, docs/benchmarks.md)")
+
+
+def throughput(particles: int) -> float:
+    """Particle-steps per core-second for a drum of `particles` grains (:data:`THROUGHPUT`).
+
+    Examples
+    --------
+    >>> throughput(1414)
+    4500000.0
+    >>> throughput(100) == throughput(1414)
+    True
+    """
+    counts = np.log([n for n, _ in THROUGHPUT])
+    rates = [r for _, r in THROUGHPUT]
+    return float(np.interp(math.log(max(particles, 1)), counts, rates))
+
+
+def estimate_cost(scene: Scene, schedule: Schedule | None = None) -> Cost:
+    """The core-hours a scene's run will take on one core.
+
+    Examples
+    --------
+    >>> from dem_cases.spec import builtin_scene, load_scene
+    >>> cost = estimate_cost(load_scene(builtin_scene("default")))
+    >>> round(cost.core_seconds)
+    85
+    """
+    schedule = schedule or plan_schedule(scene)
+    count = schedule.insertion.particle_count
+    return Cost(particles=count, steps=schedule.total, particle_steps_per_core_second=throughput(count))
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """The regime a scene is predicted to fall in, its flags and the numbers that decided them."""
+
+    regime: str
+    reason: str
+    """One line: the numbers that put the scene in its regime."""
+    flags: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
+    """One line per reason the model does not apply: the regime if it is not rolling, then each flag."""
+    numbers: dict = field(default_factory=dict)
+
+    @property
+    def model_applies(self) -> bool:
+        return not self.warnings
+
+    def to_dict(self) -> dict:
+        return {"regime": self.regime, "reason": self.reason, "flags": list(self.flags),
+                "warnings": list(self.warnings), "numbers": self.numbers}
+
+
+def flowing_layer_thickness(omega: float, radius: float, shear_rate: float = SHEAR_RATE) -> float:
+    r"""R of Eq. 17 of Bonamy & Mills, :math:`R = H (4 \Omega / 3 \dot\gamma_0)^{1/2}` (d).
+
+    The model's own function is :func:`model.equations.flowing_layer_thickness`;
+    ``dem_cases`` may not import ``model``, so the one line is repeated here
+    to size the layer before a run.
+
+    Examples
+    --------
+    >>> round(flowing_layer_thickness(0.03, 10.0), 3)
+    2.481
+    """
+    return radius * math.sqrt(4.0 * omega / (3.0 * shear_rate))
+
+
+def scene_numbers(scene: Scene, schedule: Schedule | None = None) -> dict:
+    """The dimensionless numbers that decide a scene's regime.
+
+    Returns
+    -------
+    dict
+        ``froude`` (Omega^2 H), ``rotation_before_average_rad`` and
+        ``rotation_averaged_rad`` (how far the drum turns in the transient and
+        in the averaging), ``revolutions`` (the whole rotating run),
+        ``grains_across_drum`` (2H), ``bed_depth`` (the level bed's depth at the
+        drum centre, d), ``layers_across_gap`` (W), ``flowing_layer_thickness``
+        (R of Eq. 17 with :data:`SHEAR_RATE`), ``radius_over_layer`` (H/R),
+        ``layer_over_lambda`` (R over :data:`SCREENING_LENGTH`), ``particles``,
+        ``restitution``, ``fill_fraction``, and the time step as fractions of
+        the Rayleigh and Hertz times.
+    """
+    schedule = schedule or plan_schedule(scene)
+    drum = scene.drum
+    unit = physics.time_unit_si(scene.grains.diameter_m)
+    dt = schedule.timestep_si / unit
+    transient, average = schedule.transient * dt, schedule.average * dt
+    layer = flowing_layer_thickness(drum.omega, drum.radius)
+    times = scene.contact_times
+    return {
+        "froude": drum.omega**2 * drum.radius,
+        "rotation_before_average_rad": drum.omega * transient,
+        "rotation_averaged_rad": drum.omega * average,
+        "revolutions": drum.omega * (transient + average) / (2.0 * math.pi),
+        "grains_across_drum": 2.0 * drum.radius,
+        "bed_depth": drum.radius * (1.0 + physics.surface_height(drum.fill_fraction)),
+        "layers_across_gap": drum.thickness,
+        "flowing_layer_thickness": layer,
+        "radius_over_layer": drum.radius / layer,
+        "layer_over_lambda": layer / SCREENING_LENGTH,
+        "particles": schedule.insertion.particle_count,
+        "restitution": scene.grains.restitution,
+        "fill_fraction": drum.fill_fraction,
+        "timestep_fraction_rayleigh": times.timestep_si / times.rayleigh_time_si,
+        "timestep_fraction_hertz": times.timestep_si / times.hertz_time_si,
+    }
+
+
+def _regime(n: dict) -> tuple[str, str]:
+    fr = n["froude"]
+    turned = n["rotation_before_average_rad"] + n["rotation_averaged_rad"]
+    if turned < FIRST_AVALANCHE_ANGLE and fr < FROUDE_CASCADING:
+        return "static", (f"the drum turns {turned:.3g} rad in the whole run, less than the"
+                          f" {FIRST_AVALANCHE_ANGLE} rad that tilts a level bed to its first avalanche:"
+                          " the bed never flows")
+    if fr < FROUDE_ROLLING:
+        return "avalanching", f"Froude number Omega^2 H = {fr:.3g} < {FROUDE_ROLLING:g}: discrete avalanches"
+    if fr < FROUDE_CASCADING:
+        return "rolling", (f"Froude number Omega^2 H = {fr:.3g}, between {FROUDE_ROLLING:g} (avalanching below)"
+                           f" and {FROUDE_CASCADING:g} (cascading above)")
+    if fr < FROUDE_CATARACTING:
+        return "cascading", (f"Froude number Omega^2 H = {fr:.3g}, between {FROUDE_CASCADING:g} and"
+                             f" {FROUDE_CATARACTING:g}: an S-shaped surface")
+    if fr < FROUDE_CENTRIFUGING:
+        return "cataracting", (f"Froude number Omega^2 H = {fr:.3g}, between {FROUDE_CATARACTING:g} and"
+                               f" {FROUDE_CENTRIFUGING:g}: grains fly across the drum")
+    return "centrifuging", (f"Froude number Omega^2 H = {fr:.3g} >= {FROUDE_CENTRIFUGING:g}: the bed rides round"
+                            " on the wall")
+
+
+_REGIME_WARNINGS = {
+    "static": "the bed will not flow, so there is no surface flow to fit",
+    "avalanching": "the flow is a train of discrete avalanches, not the steady flow the model describes",
+    "cascading": "the free surface is S-shaped, not the flat surface at the centre the model assumes",
+    "cataracting": "grains fly across the drum; the model's dense surface flow does not exist",
+    "centrifuging": "the grains ride round on the wall; there is no free surface",
+}
+
+
+def _flags(n: dict, regime: str) -> list[tuple[str, str]]:
+    flags = []
+    if n["layers_across_gap"] < SINGLE_LAYER_GAP:
+        flags.append(("single_layer", f"the gap W = {n['layers_across_gap']:g} d is under {SINGLE_LAYER_GAP:g} d:"
+                                      " one layer of grains, which cannot pass each other across it"))
+    if n["bed_depth"] < THIN_BED_DEPTH:
+        flags.append(("thin_bed", f"the bed is {n['bed_depth']:.3g} d deep at the drum centre (< {THIN_BED_DEPTH:g} d):"
+                                  " too thin for a flowing layer over a creeping bed"))
+    if regime in ("rolling", "cascading"):
+        if n["radius_over_layer"] < SCALE_SEPARATION:
+            flags.append(("thick_layer", f"H/R = {n['radius_over_layer']:.2g} < {SCALE_SEPARATION:g}"
+                                         f" (R = {n['flowing_layer_thickness']:.2g} d by Eq. 17): the model needs R << H"))
+        if n["layer_over_lambda"] < 1.0:
+            flags.append(("layer_within_lambda", f"R = {n['flowing_layer_thickness']:.2g} d (Eq. 17) is under"
+                                                 f" lambda = {SCREENING_LENGTH:g} d: the model needs R >> lambda"))
+        if n["rotation_before_average_rad"] < FIRST_AVALANCHE_ANGLE:
+            flags.append(("short_transient", f"the drum turns {n['rotation_before_average_rad']:.2g} rad before the"
+                                             f" averaging starts, less than the {FIRST_AVALANCHE_ANGLE} rad that tilts"
+                                             " the bed to flow: the averaging sees the bed still tilting"))
+    if regime == "rolling" and n["froude"] < FROUDE_STEADY:
+        flags.append(("near_avalanching", f"Froude number {n['froude']:.3g} < {FROUDE_STEADY:g}: avalanches come"
+                                          " and go (measured at H = 10 d, Fr = 1e-3)"))
+    if regime == "avalanching" and n["rotation_averaged_rad"] < 2.0 * AVALANCHE_ANGLE:
+        flags.append(("few_avalanches", f"the drum turns {n['rotation_averaged_rad']:.2g} rad while averaging, room"
+                                        f" for fewer than two avalanches ({AVALANCHE_ANGLE} rad apart)"))
+    low, high = FILL_RANGE
+    if not low <= n["fill_fraction"] <= high:
+        flags.append(("fill_off_half", f"fill fraction {n['fill_fraction']:g} outside {low:g}-{high:g}: the"
+                                       " surface is not flat at the drum centre"))
+    return flags
+
+
+def predict_regime(scene: Scene, schedule: Schedule | None = None) -> Prediction:
+    """The regime a scene will fall in, with the numbers that decide it and a warning per reason the model fails.
+
+    Parameters
+    ----------
+    scene : Scene
+    schedule : Schedule, optional
+        The scene's :func:`~dem_cases.schedule.plan_schedule`, if already made.
+
+    Returns
+    -------
+    Prediction
+
+    Examples
+    --------
+    >>> from dem_cases.spec import builtin_scene, load_scene
+    >>> prediction = predict_regime(load_scene(builtin_scene("default")))
+    >>> prediction.regime, prediction.flags
+    ('rolling', ())
+    """
+    numbers = scene_numbers(scene, schedule)
+    regime, reason = _regime(numbers)
+    flags = _flags(numbers, regime)
+    warnings = []
+    if regime not in MODEL_REGIMES:
+        warnings.append(f"{regime}: {_REGIME_WARNINGS[regime]} ({reason})")
+    warnings += [f"{name}: {text}" for name, text in flags]
+    return Prediction(regime=regime, reason=reason, flags=tuple(name for name, _ in flags),
+                      warnings=tuple(warnings), numbers=numbers)
