@@ -142,7 +142,7 @@ def figures(outdir: Path, results: dict) -> None:
         ax.plot(bm.velocity(fine), fine, color=COLOURS["bonamy_mills"], label=LABELS["bonamy_mills"])
         for model in ("local_mu_I", "nonlocal_fluidity"):
             fit = r["fits"][model]
-            domain = (r["z"] <= 0.0) & (r["z"] >= z.min() - 1e-9)
+            domain = r["z"] <= 0.0
             p = fit.parameters
             if model == "local_mu_I":
                 vm = local_rheology_velocity(r["z"][domain], r["mu"][domain], r["pressure"][domain], **p)
@@ -150,6 +150,7 @@ def figures(outdir: Path, results: dict) -> None:
                 vm = nonlocal_fluidity_velocity(r["z"][domain], r["mu"][domain], r["pressure"][domain], **p)
             ax.plot(np.clip(vm, 1e-7, None), r["z"][domain], color=COLOURS[model], label=LABELS[model])
         ax.axhline(r["layer_base"], color="0.6", lw=0.8, ls="--")
+        ax.set_ylim(float(z.min()) - 1.0, 0.5)
         ax.set_xscale("log")
         ax.set_xlim(max(1e-5, 0.3 * float(np.min(v[v > 0]))), 2.0 * float(v.max()))
         ax.set_title(f"{name} (theta {results[name]['theta_deg']:.1f} deg)")

@@ -383,7 +383,7 @@ def _fit(z_all, mu_all, p_all, fit_mask, v, err, nonlocal_, starts):
     upper = [2.0, math.log(5.0), math.log(1e3)] + ([math.log(1e2)] if nonlocal_ else [])
     scored = sorted(((float(np.sum(residual(np.asarray(s)) ** 2)), tuple(s)) for s in starts))
     best = None
-    for _, start in scored[:3]:
+    for _, start in scored[:5]:
         x0 = np.clip(np.asarray(start, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)
         result = least_squares(residual, x0, bounds=(lower, upper), x_scale="jac", max_nfev=400)
         if best is None or result.cost < best.cost:
@@ -458,7 +458,7 @@ def fit_nonlocal_fluidity(z, v, v_err, mu, pressure, rows=None, local: RivalFit 
     """Fit mu_s, mu_2, I_0 and A of non-local fluidity to a velocity profile, under its measured stress.
 
     Starts from the local fit (computed here unless given) with A from 0.01 to 3,
-    and from a grid of its own.
+    and from a grid of its own (8 x 3 x 3 x 3 nodes); the five best starts are refined.
 
     Returns
     -------
@@ -471,8 +471,8 @@ def fit_nonlocal_fluidity(z, v, v_err, mu, pressure, rows=None, local: RivalFit 
               for a in (0.01, 0.05, 0.2, 0.5, 1.0, 3.0)]
     layer = mu[rows & (v > 0.1 * np.max(v[rows]))]
     top = float(np.max(layer)) if layer.size else 1.0
-    starts += [(mu_s, math.log(dm), math.log(i0), math.log(a)) for mu_s in np.linspace(0.05, max(top, 0.1), 6)
-               for dm in (0.1, 0.5) for i0 in (0.1, 1.0) for a in (0.1, 0.5)]
+    starts += [(mu_s, math.log(dm), math.log(i0), math.log(a)) for mu_s in np.linspace(0.05, max(top, 0.1), 8)
+               for dm in (0.1, 0.4, 1.5) for i0 in (0.03, 0.3, 3.0) for a in (0.05, 0.2, 0.8)]
     return _fit(z, mu, pressure, rows, v[rows], v_err[rows], True, starts)
 
 
@@ -546,7 +546,9 @@ def compare_models(z, v, v_err, mu, pressure, rows) -> dict:
         The measured tau / P and P.
     rows : ndarray of bool
         The rows fitted (:func:`model.select_fit_rows`); the depth problems
-        are solved on the rows below the surface from the deepest fitted row up.
+        are solved on every row below the surface, from the deepest one up
+        (v = 0 and, non-local, g = 0 there), since the creep goes on below
+        the rows that resolve it.
 
     Returns
     -------
@@ -566,7 +568,7 @@ def compare_models(z, v, v_err, mu, pressure, rows) -> dict:
     bm = fit_profile(zf, vf, ef)
     if bm.gamma0 is None:
         raise FitError(f"the Bonamy-Mills fit has no parameters ({bm.reason}); nothing to compare with")
-    domain = (z <= 0.0) & (z >= zf.min() - 1e-9)
+    domain = z <= 0.0  # the whole bed below the surface: the creep goes on below the rows resolved
     in_domain = rows[domain]
     zd, md, pd = z[domain], mu[domain], pressure[domain]
     local = fit_local_rheology(zd, v[domain], v_err[domain], md, pd, in_domain)
