@@ -73,6 +73,12 @@ the cross-section, in steady flow with no change along x at the centre:
 so ``wall_load_downhill`` :math:`= -\frac{2}{W}\int t^w_x` is the downhill
 load the end walls carry, ``wall_share`` its fraction of the downhill
 weight, and ``balance_residual`` :math:`\tau` minus the right-hand side.
+The depth-wise balance assumes nothing changes along x; what the strip's
+grains above z receive through the strip's two sides (the normal stress
+changing along the surface) is measured from the contacts that cross them
+(:func:`side_force_above`) as ``side_load_downhill``, and
+``balance_residual_with_sides`` is :math:`\tau` less weight, wall and side
+loads: what is left is the grains' mean acceleration.
 The integrals are exact sums, per frame, per unit area :math:`2aW` of the
 strip: the volume of the strip's grains above the row's depth (sphere caps
 included) times :math:`\mathbf g\cdot\mathbf e_x`, and the x-force of the
@@ -109,6 +115,7 @@ __all__ = [
     "coarse_grain_stress",
     "contact_stress",
     "friction_from_scene",
+    "side_force_above",
     "coarse_grain_stress_frames",
     "point_weights",
     "write_stress_profile",
@@ -134,6 +141,8 @@ STRESS_COLUMNS = (
     "wall_load_downhill", "wall_load_downhill_err",
     "wall_share", "wall_share_err",
     "balance_residual", "balance_residual_err",
+    "side_load_downhill", "side_load_downhill_err",
+    "balance_residual_with_sides", "balance_residual_with_sides_err",
     "stress_resolved",
 )
 
@@ -321,6 +330,37 @@ def contact_stress(kernel: Kernel, z1, z2, x1, x2, force, branch, half_width: fl
         for be in range(3):
             out[:, al, be] = np.bincount(b, w * force[contact, al] * branch[contact, be], n_bins)
     return out
+
+
+def side_force_above(z1, z2, x1, x2, force_x, half_width: float, centers):
+    r"""The x-force on the strip's grains above each depth from the contacts across the strip's two sides.
+
+    A contact whose branch crosses a side :math:`x = \pm a` at a depth
+    above :math:`z_j` pushes the slab :math:`\{|x| \le a, z > z_j\}` with
+    its force on the end inside: :math:`+f_x` when grain 1 is inside,
+    :math:`-f_x` when grain 2 is. This is the term :math:`\int \partial_x
+    s_{xx}\,dz` that the depth-wise balance leaves out, measured directly.
+
+    Returns
+    -------
+    ndarray of shape (n_bins,)
+        In the force unit of `force_x`.
+    """
+    z1, z2, x1, x2, force_x = (np.asarray(v, dtype=np.float64) for v in (z1, z2, x1, x2, force_x))
+    centers = np.asarray(centers, dtype=np.float64)
+    in1, in2 = np.abs(x1) <= half_width, np.abs(x2) <= half_width
+    cross = in1 != in2
+    if not np.any(cross):
+        return np.zeros(centers.size)
+    xo = np.where(in1, x2, x1)[cross]
+    xi = np.where(in1, x1, x2)[cross]
+    zo = np.where(in1, z2, z1)[cross]
+    zi = np.where(in1, z1, z2)[cross]
+    side = np.sign(xo) * half_width
+    s = (side - xi) / (xo - xi)
+    z_cross = zi + s * (zo - zi)
+    push = np.where(in1[cross], 1.0, -1.0) * force_x[cross]
+    return (push[:, None] * (z_cross[:, None] > centers[None, :])).sum(axis=0)
 
 
 # --------------------------------------------------------------------------
@@ -527,6 +567,7 @@ def coarse_grain_stress_frames(
         "weight_above": np.zeros((n_used, n_bins)),
         "wall_above": np.zeros((n_used, n_bins)),
         "strip_area": np.zeros((n_used, n_bins)),
+        "side_above": np.zeros((n_used, n_bins)),
     }
     cache = []
     n_pair = n_wall = 0
@@ -568,6 +609,7 @@ def coarse_grain_stress_frames(
             f = ((listed @ geometry.basis.T) / force_unit) @ rot.T
             lf = branch @ rot.T
             sums["con"][u] = contact_stress(kernel, z1, z2, x1, x2, f, lf, a, centers, dz)
+            sums["side_above"][u] = side_force_above(z1, z2, x1, x2, f[:, _X], a, centers)
         if walls is not None:
             wall = walls[rec.step]
             n_wall += wall.n_contacts
@@ -650,6 +692,7 @@ def _columns(sums, n_blocks, centers, dz, thickness, has_walls):
         wall_pressure = _safe_divide(t["wall_normal"], t["wall_area"])
         weight = _safe_divide(t["weight_above"], t["strip_area"])
         wall_load = -_safe_divide(t["wall_above"], t["strip_area"])
+        side_load = -_safe_divide(t["side_above"], t["strip_area"])
         share = _safe_divide(wall_load, weight)
         return {
             "pressure": pressure, "shear_stress": shear, "mu": mu, "shear_rate": rate, "inertial_number": inertial,
@@ -659,6 +702,8 @@ def _columns(sums, n_blocks, centers, dz, thickness, has_walls):
             "wall_shear_traction": traction[:, _X], "wall_normal_traction": traction[:, _Z],
             "wall_pressure": wall_pressure, "weight_downhill": weight, "wall_load_downhill": wall_load,
             "wall_share": share, "balance_residual": shear - (weight - wall_load),
+            "side_load_downhill": side_load,
+            "balance_residual_with_sides": shear - (weight - wall_load - side_load),
             "tensor": s, "kinetic": kin,
         }
 
@@ -706,6 +751,8 @@ def summarize_balance(z, columns, *, wall_margin: float = 1.5, z_top: float = -0
             continue
         residual = columns["balance_residual"][mask]
         pull = _safe_divide(residual, columns["balance_residual_err"][mask])
+        full = columns["balance_residual_with_sides"][mask]
+        full_pull = _safe_divide(full, columns["balance_residual_with_sides_err"][mask])
         out[name] = {
             "rows": int(np.count_nonzero(mask)),
             "z_range": [float(z[mask].min()), float(z[mask].max())],
@@ -714,6 +761,11 @@ def summarize_balance(z, columns, *, wall_margin: float = 1.5, z_top: float = -0
             "median_relative": float(np.median(_safe_divide(np.abs(residual), np.abs(columns["shear_stress"][mask])))),
             "median_relative_to_weight": float(np.median(_safe_divide(np.abs(residual),
                                                                       columns["weight_downhill"][mask]))),
+            "with_sides_chi2_dof": float(np.mean(full_pull**2)),
+            "with_sides_median_relative_to_weight": float(np.median(_safe_divide(np.abs(full),
+                                                                                 columns["weight_downhill"][mask]))),
+            "side_share_median": float(np.median(_safe_divide(columns["side_load_downhill"][mask],
+                                                              columns["weight_downhill"][mask]))),
         }
     return out
 

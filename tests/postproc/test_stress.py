@@ -28,6 +28,7 @@ from postproc.kernels import make_kernel
 from postproc.profiles import ProfileSettings
 from postproc.stress import (
     STRESS_COLUMNS,
+    side_force_above,
     StressError,
     branch_weights,
     coarse_grain_stress_frames,
@@ -97,6 +98,15 @@ def test_a_hand_built_contact_list_gives_its_stress():
     assert out[1, 1, 1] == pytest.approx(2.0 * 0.6)  # f_z l_z of the vertical contact
     assert out[1, 0, 0] == pytest.approx(1.5 * 1.0)
     assert out[0, 0, 1] == pytest.approx(-0.3 * 0.8)  # f_x l_z: x-momentum across z planes
+
+
+def test_side_force_counts_what_crosses_the_strip_sides_above_each_depth():
+    centers = np.array([-2.0, -1.0, 0.0])
+    # Grain 1 inside at x = 2.5, grain 2 outside at 3.5, crossing x = 3 at z = -1.25; force on 1: +2 along x.
+    # Grain 2 inside at x = -2.8, grain 1 outside at -3.4, crossing at z = -0.2; force on 1 (outside): +1.
+    out = side_force_above(np.array([-1.0, -0.1]), np.array([-1.5, -0.3]), np.array([2.5, -3.4]),
+                           np.array([3.5, -2.8]), np.array([2.0, 1.0]), 3.0, centers)
+    assert_allclose(out, [2.0 - 1.0, -1.0, 0.0])
 
 
 # --- lattice beds ------------------------------------------------------------------------
@@ -225,6 +235,8 @@ def test_hydrostatic_bed_closes_its_momentum_balance(hydrostatic):
     assert balance["chi2_dof"] < 4.0 and balance["median_relative"] < 0.02
     assert np.all(stress["wall_share"] == 0.0)
     assert abs(profile.theta_deg - 35.0) < 0.5
+    rows = bed_rows(profile)  # the lateral contacts push both sides alike: nothing through the sides
+    assert np.all(np.abs(stress["side_load_downhill"][rows]) < 4.0 * stress["side_load_downhill_err"][rows] + 0.01)
 
 
 def test_end_walls_carry_their_known_share(walled):
