@@ -308,7 +308,7 @@ def narrow_channel_flow_angle(*, internal_friction, wall_friction, depth, gap):
     Examples
     --------
     >>> round(math.degrees(narrow_channel_flow_angle(internal_friction=0.52, wall_friction=0.3, depth=4.0, gap=2.33)), 1)
-    46.1
+    46.0
     """
     return math.atan(internal_friction + wall_friction * depth / gap)
 

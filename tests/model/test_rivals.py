@@ -207,3 +207,12 @@ def test_compare_profile_file_reads_the_stress_columns(tmp_path):
     (tmp_path / "q.csv").write_text("z,velocity_rel,velocity_rel_err\n-1,1,0.1\n")
     with pytest.raises(ProfileFormatError, match="missing column 'pressure'"):
         compare_profile_file(tmp_path / "q.csv")
+
+
+def test_docstring_examples():
+    import doctest
+
+    import model.rivals
+
+    result = doctest.testmod(model.rivals, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted >= 3 and result.failed == 0
