@@ -3,15 +3,16 @@
 # grains (H = 20 d, W = 2.33 d, rotating frictional end plates), with
 #   - six rotation rates at H = 20 d, two seeds each (Eq. 14, gamma0 against
 #     R and theta, R against Omega^(1/2));
-#   - three more drum sizes, H = 15, 30 and 40 d, at Omega = 0.02, two seeds
-#     each (R_scaling's exponent of H, the finite-size effect);
+#   - two more drum sizes, H = 15 and 30 d, at Omega = 0.02, two seeds each
+#     (R_scaling's exponent of H, the finite-size effect); H = 40 d was
+#     dropped when the shared machine ran it at a third of its measured speed;
 #   - five restitutions at Omega = 0.02, H = 20 d (gamma0 against the
 #     restitution at one Omega and one H);
 #   - five seeds of the reference case (H = 20 d, Omega = 0.02, e = 0.6) in
 #     all, for the seed-to-seed scatter;
 #   - frictionless end walls at three rates (what the end walls do to theta).
-# Every case averages 8 s (457 sqrt(d/g)) after a 2.5 s transient: 28 cases,
-# 7,100 core-seconds of LIGGGHTS estimated at 4.2e6 particle-steps per second.
+# Every case averages 8 s (457 sqrt(d/g)) after a 2.5 s transient: 26 cases,
+# 5,500 core-seconds of LIGGGHTS estimated at 4.2e6 particle-steps per second.
 # Run it with
 #   .venv/bin/snakemake --cores 2 --configfile config/decide.yaml
 # and judge it again from its case table with
@@ -32,7 +33,7 @@ campaign:
       label: size
       sweep:
         drum.omega: [0.02]
-        drum.radius: [15.0, 30.0, 40.0]    # H (d)
+        drum.radius: [15.0, 30.0]    # H (d); 40 d did not fit in the 2 hours (see above)
         seed: [1, 2]
     - scene: default
       label: restitution
@@ -53,6 +54,7 @@ campaign:
         drum.omega: [0.01, 0.02, 0.04]
 
 dem:
+  grains_per_rank: 10000    # one rank a case: two cases at a time use both cores better than one on two
   dump_format: binary
   particle_steps_per_core_second: 3.0e+6    # measured here: docs/workflow.md
 
