@@ -133,7 +133,7 @@ def figures(outdir: Path, results: dict) -> None:
 
     names = list(results)
     fig, axes = plt.subplots(1, len(names), figsize=(4.2 * len(names), 4.6), sharey=True, squeeze=False)
-    for ax, name in zip(axes[0], names):
+    for ax, name in zip(axes[0], names, strict=True):
         r = results[name]["comparison"]
         z, v, err = r["z_fit"], r["v_fit"], r["v_err_fit"]
         ax.errorbar(v, z, xerr=err, fmt="o", ms=3, color="k", label="DEM, v relative to the bed")

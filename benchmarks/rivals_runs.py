@@ -55,11 +55,11 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from postproc.contacts import read_contacts  # noqa: E402
 from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps  # noqa: E402
 from postproc.geometry import DrumGeometry, strip_sampled_width  # noqa: E402
 from postproc.kernels import make_kernel, spread_to_bins  # noqa: E402
 from postproc.profiles import ProfileSettings  # noqa: E402
-from postproc.contacts import read_contacts  # noqa: E402
 from postproc.stress import (  # noqa: E402
     coarse_grain_stress_frames,
     density_from_scene,
@@ -151,7 +151,6 @@ def stress_atom_check(name: str, frames, stress, profile, geometry, density_si, 
     rundir = RUNS / name
     d = geometry.grain_diameter_si
     force_unit = density_si * geometry.gravity_si * d**3
-    unit_volume = d**3
     mass_si = density_si * math.pi / 6.0 * d**3
     kernel = make_kernel(SETTINGS.kernel, SETTINGS.kernel_width)
     centers = profile.bin_centers
@@ -159,10 +158,8 @@ def stress_atom_check(name: str, frames, stress, profile, geometry, density_si, 
     a = SETTINGS.strip_half_width
     by_step = {f.step: f for f in frames}
     files = sorted((rundir / "dumps").glob("atom_stress.*.stress"))
-    md = profile.metadata
     first, last = stress.metadata["step_first"], stress.metadata["step_last"]
     pairs = {f.step: f for f in read_contacts([rundir / "dumps"], "pair")}
-    from postproc.geometry import FreeSurface  # noqa: PLC0415
     from postproc.stress import _records  # noqa: PLC0415
 
     records, drum_radius, thickness = _records(frames, geometry, SETTINGS)

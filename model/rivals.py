@@ -381,7 +381,7 @@ def _fit(z_all, mu_all, p_all, fit_mask, v, err, nonlocal_, starts):
 
     lower = [0.0, math.log(1e-3), math.log(1e-4)] + ([math.log(1e-3)] if nonlocal_ else [])
     upper = [2.0, math.log(5.0), math.log(1e3)] + ([math.log(1e2)] if nonlocal_ else [])
-    scored = sorted(((float(np.sum(residual(np.asarray(s)) ** 2)), tuple(s)) for s in starts))
+    scored = sorted((float(np.sum(residual(np.asarray(s)) ** 2)), tuple(s)) for s in starts)
     best = None
     for _, start in scored[:5]:
         x0 = np.clip(np.asarray(start, dtype=float), np.asarray(lower) + 1e-9, np.asarray(upper) - 1e-9)

@@ -376,7 +376,7 @@ def read_contacts(paths: Sequence[str | Path], kind: str, columns: Sequence[str]
     """
     frames = [f for path in contact_files(paths, kind) for f in read_contact_dump(path, kind, columns)]
     frames.sort(key=lambda f: f.step)
-    for a, b in zip(frames, frames[1:]):
+    for a, b in zip(frames, frames[1:], strict=False):
         if a.step == b.step:
             raise DumpFormatError(f"{b.label}: a second {kind} contact frame at step {b.step} (first: {a.label})")
     return frames

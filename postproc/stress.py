@@ -53,7 +53,7 @@ that the grains above a plane exert on those below (:math:`s_{xz}` holds
 
 with :math:`\rho_p` the grains' material density as in GDR MiDi (2004) and
 Jop, Forterre & Pouliquen (2006); with the bulk density :math:`\nu\rho_p`
-it would be :math:`\sqrt{\nu}` times larger.
+it would be :math:`\sqrt{\nu}` times this.
 
 The end walls: the force of each wall contact in the strip, spread by the
 kernel at the contact's depth, per unit area of wall, averaged over the two
@@ -105,7 +105,13 @@ from postproc.dumps import DumpFrame, expand_dump_paths, read_dumps, scan_dumps
 from postproc.errors import PostprocError, SettingsError
 from postproc.geometry import DrumGeometry, FreeSurface, strip_sampled_width
 from postproc.kernels import Kernel, make_kernel, sphere_slab_volume, spread_to_bins
-from postproc.profiles import DepthProfile, ProfileSettings, analyse_frame, coarse_grain, measure_drum
+from postproc.profiles import (
+    DepthProfile,
+    ProfileSettings,
+    analyse_frame,
+    coarse_grain,
+    measure_drum,
+)
 
 __all__ = [
     "STRESS_COLUMNS",
@@ -113,11 +119,11 @@ __all__ = [
     "StressProfile",
     "branch_weights",
     "coarse_grain_stress",
+    "coarse_grain_stress_frames",
     "contact_stress",
     "friction_from_scene",
-    "side_force_above",
-    "coarse_grain_stress_frames",
     "point_weights",
+    "side_force_above",
     "write_stress_profile",
 ]
 

@@ -1,7 +1,6 @@
 """Contact lists from ``dump local``: hand-written files, every bad input, and a real LIGGGHTS run."""
 
 import json
-import math
 import subprocess
 import sys
 from pathlib import Path
@@ -10,7 +9,14 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from postproc.contacts import PAIR_COLUMNS, WALL_COLUMNS, contact_files, contact_layout, read_contact_dump, read_contacts
+from postproc.contacts import (
+    PAIR_COLUMNS,
+    WALL_COLUMNS,
+    contact_files,
+    contact_layout,
+    read_contact_dump,
+    read_contacts,
+)
 from postproc.errors import DumpFormatError
 
 ROOT = Path(__file__).resolve().parents[2]

@@ -21,19 +21,19 @@ from numpy.testing import assert_allclose
 
 from drumflow_base.profile_table import PROFILE_COLUMNS, read_profile_table
 from postproc.contacts import PAIR_COLUMNS, WALL_COLUMNS, ContactFrame
-from postproc.dumps import DumpFrame, FrameHeader, read_dumps, expand_dump_paths
+from postproc.dumps import DumpFrame, FrameHeader, expand_dump_paths, read_dumps
 from postproc.errors import SettingsError
 from postproc.geometry import DrumGeometry
 from postproc.kernels import make_kernel
 from postproc.profiles import ProfileSettings
 from postproc.stress import (
     STRESS_COLUMNS,
-    side_force_above,
     StressError,
     branch_weights,
     coarse_grain_stress_frames,
     contact_stress,
     point_weights,
+    side_force_above,
     write_stress_profile,
 )
 
@@ -140,7 +140,7 @@ def lattice_bed(theta_deg=35.0, radius=12.0, gap=3, periodic=True, alpha=0.0, n_
         share = np.where(wall_layer, alpha, 0.0)
         rows = []  # (grain 1 indices, grain 2 indices, force on grain 1 in the lab)
 
-        def link(one, two, force):
+        def link(one, two, force, present=present, index=index, rows=rows):
             ok = present[one] & present[two]
             rows.append((index[one][ok], index[two][ok], force[ok]))
 
