@@ -75,37 +75,27 @@ def main(argv=None):
 # --- fit ------------------------------------------------------------------------------------
 
 
-def _velocity_floor(text):
-    """The --noise-floor value: a finite velocity >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0.0):
-        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a finite velocity >= 0 (sqrt(g d)), 0 keeps every row")
-    return value
+def _finite(allowed: str, *, positive: bool):
+    """An argparse type: a finite number, > 0 when `positive` else >= 0, `allowed` naming it in the message."""
+
+    def parse(text):
+        try:
+            value = float(text)
+        except ValueError:
+            value = math.nan
+        if not (math.isfinite(value) and (value > 0.0 if positive else value >= 0.0)):
+            raise argparse.ArgumentTypeError(f"{text!r}: allowed: {allowed}")
+        return value
+
+    return parse
 
 
-def _depth(text):
-    """The --wall-margin value: a finite depth >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value >= 0.0):
-        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a finite depth >= 0 (grain diameters)")
-    return value
-
-
-def _positive(text):
-    """--omega and --H: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not (math.isfinite(value) and value > 0.0):
-        raise argparse.ArgumentTypeError(f"{text!r}: allowed: a finite number > 0")
-    return value
+_velocity_floor = _finite("a finite velocity >= 0 (sqrt(g d)), 0 keeps every row", positive=False)
+"""--noise-floor."""
+_depth = _finite("a finite depth >= 0 (grain diameters)", positive=False)
+"""--wall-margin."""
+_positive = _finite("a finite number > 0", positive=True)
+"""--omega and --H."""
 
 
 def _run_fit(args):
