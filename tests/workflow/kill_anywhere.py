@@ -1,0 +1,326 @@
+"""Kill anywhere: SIGKILL a one-case workflow inside a chosen rule, run it again, and check what it left.
+
+Shared by ``tests/workflow/test_kill_anywhere.py`` (two kills in make test)
+and ``benchmarks/kill_anywhere.py`` (eight trials and five seeds, the
+committed result). The campaign is one tiny case: the smoke drum (H = 10 d, 346
+grains) at Omega = 0.03 with a 0.5 s transient and a 0.6 s average, whose
+targets are its fit (``fit_profile``) and the campaign's verdicts
+(``judge_campaign``), so that its jobs are rendering, LIGGGHTS,
+coarse-graining and the two fits.
+
+A kill is aimed from Snakemake's own log: the wanted rule's job has been
+logged as started, a delay drawn by the caller has passed, the job has not
+been logged as finished, and then the whole process group gets SIGKILL (the
+runner's LIGGGHTS dies with it, by PR_SET_PDEATHSIG). Read after the kill,
+the log says which jobs were running: that is where the kill landed.
+
+After each kill, :func:`unfinished_outputs` checks that no file looks
+finished when it is not: every output present must be whole (JSON that
+parses, a profile that the strict reader reads with its sidecar, tables of
+consistent rows, a deck whose files are all there), a run's
+``diagnostics.json`` must say that every step ran, and nothing of a partial
+write may stand under a final name. Then the workflow is run again as
+docs/workflow.md says (``--unlock``, then the same command; the workflow
+profile reruns incomplete jobs).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import re
+import signal
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from tests.workflow.workflow_helpers import CONFIG_DIR, run_snakemake, snakemake_command
+
+CAMPAIGN = "kill"
+CASE = "kill_h10_omega0.03"
+STAGES = ("render_deck", "run_liggghts", "coarse_grain_profiles", "fit_profile", "judge_campaign")
+TARGETS = (f"results/fit_profile/{CASE}/fit.json", f"results/judge_campaign/{CAMPAIGN}/campaign.json")
+DECK_FILES = ("in.drum", "in.resume", "physics.lmp", "rotate.lmp")
+
+
+def write_config(path: Path, seed: int = 1) -> Path:
+    """The one-case campaign: config/smoke.yaml at Omega = 0.03, shorter phases, the given seed."""
+    config = yaml.safe_load((CONFIG_DIR / "smoke.yaml").read_text())
+    config["campaign"] = {
+        "name": CAMPAIGN,
+        "set": {"phases.transient": {"seconds": 0.5}, "phases.average": {"seconds": 0.6}, "seed": seed},
+        "groups": [{"scene": "smoke", "label": "h10", "sweep": {"drum.omega": [0.03]}}],
+    }
+    path.write_text(yaml.safe_dump(config, sort_keys=False))
+    return path
+
+
+def jobs(log_text: str) -> tuple[dict[str, str], set[str]]:
+    """From Snakemake's log: the rule of every job logged as started (by job id), and the ids logged as finished."""
+    started, finished = {}, set()
+    for block in re.split(r"\n(?=\S)", log_text):
+        rule = re.match(r"(?:local)?rule (\w+):", block)
+        job = re.search(r"^\s+jobid: (\d+)", block, flags=re.M)
+        if rule and job:
+            started[job[1]] = rule[1]
+    finished.update(re.findall(r"Finished jobid: (\d+)", log_text))
+    return started, finished
+
+
+def running_rules(log_text: str) -> list[str]:
+    """Rules whose jobs were logged as started and not as finished."""
+    started, finished = jobs(log_text)
+    return sorted(rule for job, rule in started.items() if job not in finished)
+
+
+def _processes_in(folder: Path) -> list[int]:
+    """Ids of the processes whose working directory lies in `folder` (LIGGGHTS runs in its run folder)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                cwd = Path(os.readlink(entry / "cwd"))
+            except OSError:
+                continue
+            if cwd == folder or folder in cwd.parents:
+                found.append(int(entry.name))
+    return found
+
+
+@dataclass
+class Kill:
+    """Where one SIGKILL landed."""
+
+    stage: str
+    delay_s: float
+    running: list[str]
+    finished_rules: list[str]
+    elapsed_s: float
+    survivors: list[int] = field(default_factory=list)
+
+    @property
+    def landed(self) -> bool:
+        """The aimed rule was still running when the kill came."""
+        return self.stage in self.running
+
+
+def kill_during(workdir: Path, config: Path, stage: str, delay_s: float, log_name: str, timeout: float = 600.0) -> Kill:
+    """Start the workflow (or start it again), SIGKILL it `delay_s` after `stage` starts, and say where it landed.
+
+    A workflow killed before is unlocked first, as a person would.
+
+    Raises
+    ------
+    RuntimeError
+        If the workflow ends, or `stage` does not start, before the kill.
+    """
+    locks = workdir / ".snakemake" / "locks"
+    if locks.is_dir() and any(locks.iterdir()):
+        unlock(workdir, config)
+    log_path = workdir / log_name
+    command = snakemake_command(workdir, *TARGETS, "--cores", "2", "--configfile", str(config))
+    started_at = time.monotonic()
+    with log_path.open("w") as log:
+        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, cwd=workdir)
+    try:
+        deadline = time.monotonic() + timeout
+        while stage not in running_rules(log_path.read_text()):
+            if process.poll() is not None:
+                msg = f"the workflow ended (status {process.returncode}) before {stage} started:\n" + \
+                      log_path.read_text()[-3000:]
+                raise RuntimeError(msg)
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"{stage} did not start within {timeout:.0f} s")
+            time.sleep(0.05)
+        time.sleep(delay_s)
+        os.killpg(process.pid, signal.SIGKILL)
+        process.wait()
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    elapsed = time.monotonic() - started_at
+    # The kernel kills LIGGGHTS once the runner is gone; give it a moment, then look for survivors.
+    for _ in range(50):
+        survivors = _processes_in(workdir)
+        if not survivors:
+            break
+        time.sleep(0.1)
+    text = log_path.read_text()
+    started, finished = jobs(text)
+    return Kill(stage=stage, delay_s=delay_s, running=running_rules(text),
+                finished_rules=sorted(started[j] for j in finished if j in started), elapsed_s=elapsed,
+                survivors=survivors)
+
+
+def unlock(workdir: Path, config: Path) -> None:
+    """``snakemake --unlock``: a SIGKILL leaves Snakemake's lock behind (docs/workflow.md)."""
+    done = run_snakemake(workdir, *TARGETS, "--unlock", "--cores", "2", "--configfile", str(config), timeout=120)
+    if done.returncode != 0:
+        raise RuntimeError(f"snakemake --unlock failed:\n{done.stdout[-3000:]}")
+
+
+def run_again(workdir: Path, config: Path, log_name: str, timeout: float = 600.0) -> str:
+    """After a SIGKILL: ``--unlock``, then the same command to the end; returns Snakemake's output."""
+    unlock(workdir, config)
+    done = run_snakemake(workdir, *TARGETS, "--cores", "2", "--configfile", str(config), timeout=timeout)
+    (workdir / log_name).write_text(done.stdout)
+    if done.returncode != 0:
+        raise RuntimeError(f"the run after the kill failed:\n{done.stdout[-5000:]}")
+    return done.stdout
+
+
+def run_reference(workdir: Path, config: Path, timeout: float = 600.0) -> str:
+    """The uninterrupted run."""
+    done = run_snakemake(workdir, *TARGETS, "--cores", "2", "--configfile", str(config), timeout=timeout)
+    (workdir / "reference.log").write_text(done.stdout)
+    if done.returncode != 0:
+        raise RuntimeError(f"the uninterrupted run failed:\n{done.stdout[-5000:]}")
+    return done.stdout
+
+
+def rule_seconds(workdir: Path) -> dict[str, float]:
+    """Wall seconds of each rule's job in a finished run, from Snakemake's benchmark files."""
+    out = {}
+    for tsv in (workdir / "results" / "benchmarks").glob("*/*.tsv"):
+        with tsv.open() as handle:
+            row = next(csv.DictReader(handle, delimiter="\t"))
+        out[tsv.parent.name] = float(row["s"])
+    return out
+
+
+def _json(path: Path) -> str | None:
+    try:
+        json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        return f"{path}: not whole JSON ({exc})"
+    return None
+
+
+def _table(path: Path) -> str | None:
+    try:
+        with path.open(newline="") as handle:
+            rows = [row for row in csv.reader(handle, delimiter="\t" if path.suffix == ".tsv" else ",") if row]
+    except (OSError, UnicodeDecodeError, csv.Error) as exc:
+        return f"{path}: not a readable table ({exc})"
+    if len(rows) < 2 or len({len(row) for row in rows}) != 1:
+        return f"{path}: not a whole table ({len(rows)} rows of {sorted({len(r) for r in rows})} fields)"
+    return None
+
+
+def unfinished_outputs(workdir: Path, reference: Path | None = None) -> list[str]:
+    """Files under results/ that look finished and are not (empty when every file present is whole).
+
+    Parameters
+    ----------
+    workdir : Path
+        The workflow's working directory, right after a kill or at the end.
+    reference : Path, optional
+        An uninterrupted run's working directory: a rendered deck must then
+        equal its deck byte for byte (rendering is deterministic).
+    """
+    from dem_cases.runner import DIAGNOSTICS_NAME
+    from drumflow_base.profile_table import ProfileFormatError, read_profile_table
+
+    results = workdir / "results"
+    problems = []
+    for path in sorted(results.rglob("*")):
+        if not path.is_file() or path.name.endswith(".part"):
+            continue
+        rule = path.relative_to(results).parts[0]
+        if path.suffix == ".json":
+            problem = _json(path)
+        elif path.suffix == ".tsv" or (path.suffix == ".csv" and rule != "coarse_grain_profiles"):
+            problem = _table(path)
+        elif path.name == "profiles.csv":
+            try:
+                read_profile_table(path, require_sidecar=True)
+                problem = None
+            except ProfileFormatError as exc:
+                problem = f"{path}: {exc}"
+        else:
+            continue
+        if problem:
+            problems.append(problem)
+    for diagnostics in results.glob(f"run_liggghts/*/{DIAGNOSTICS_NAME}"):
+        data = json.loads(diagnostics.read_text())
+        if data.get("steps_done") != data.get("steps_total"):
+            problems.append(f"{diagnostics}: {data.get('steps_done')} of {data.get('steps_total')} steps")
+        problems += _dumps_problems(diagnostics.parent, data)
+    for scene in results.glob("render_deck/*/scene.json"):
+        for name in DECK_FILES:
+            deck = scene.parent / name
+            if not deck.is_file():
+                problems.append(f"{scene}: written, but {name} is missing")
+            elif reference is not None:
+                twin = reference / deck.relative_to(workdir)
+                if twin.is_file() and twin.read_bytes() != deck.read_bytes():
+                    problems.append(f"{deck}: differs from the uninterrupted run's")
+    return problems
+
+
+def _dumps_problems(rundir: Path, diagnostics: dict) -> list[str]:
+    """A finished run's dumps: every frame readable, one per dump interval of the turning phases."""
+    from postproc.dumps import expand_dump_paths, scan_dumps
+    from postproc.errors import DumpFormatError
+
+    try:
+        headers = scan_dumps(expand_dump_paths([rundir / "dumps"]))
+    except DumpFormatError as exc:
+        return [f"{rundir}: finished, but its dumps do not read: {exc}"]
+    steps = [h.step for h in headers]
+    if len(set(np.diff(steps))) > 1:
+        return [f"{rundir}: finished, but its frames are not evenly spaced: {steps}"]
+    return []
+
+
+def part_files(workdir: Path) -> list[str]:
+    """Temporary files of atomic writes that a kill left behind (hidden, ending in .part: nothing reads them)."""
+    return sorted(str(p.relative_to(workdir)) for p in (workdir / "results").rglob(".*.part"))
+
+
+def resumed_from(workdir: Path) -> list[int]:
+    """The steps the run was resumed from (empty when it ran from step 0 in one go)."""
+    diagnostics = json.loads((workdir / "results" / "run_liggghts" / CASE / "diagnostics.json").read_text())
+    return list(diagnostics.get("resumed_from") or [])
+
+
+def profile(workdir: Path) -> tuple[dict, dict]:
+    """The case's profile: columns by z (rounded to 1e-9 d) and its sidecar."""
+    from drumflow_base.profile_table import read_profile_table
+
+    table = read_profile_table(workdir / "results" / "coarse_grain_profiles" / CASE / "profiles.csv",
+                               ("z", "velocity_rel", "velocity_rel_err", "volume_fraction", "volume_fraction_err"),
+                               require_sidecar=True)
+    return table, table.sidecar
+
+
+def same_bytes(a: Path, b: Path) -> bool:
+    """The two runs' profile CSVs are identical, byte for byte."""
+    path = Path("results") / "coarse_grain_profiles" / CASE / "profiles.csv"
+    return (a / path).read_bytes() == (b / path).read_bytes()
+
+
+def profile_distance(a: Path, b: Path) -> dict:
+    """How far apart two runs' profiles are, in units of their combined standard errors.
+
+    Over the depths both profiles hold: the largest and the RMS of
+    ``|x_a - x_b| / sqrt(err_a^2 + err_b^2)`` for the bed-frame velocity and
+    the volume fraction, and the same for theta.
+    """
+    (ta, sa), (tb, sb) = profile(a), profile(b)
+    za, zb = np.round(ta["z"], 9), np.round(tb["z"], 9)
+    common, ia, ib = np.intersect1d(za, zb, return_indices=True)
+    out = {"rows": int(common.size), "rows_a": int(za.size), "rows_b": int(zb.size)}
+    for name in ("velocity_rel", "volume_fraction"):
+        scale = np.hypot(ta[f"{name}_err"][ia], tb[f"{name}_err"][ib])
+        pull = np.abs(ta[name][ia] - tb[name][ib]) / np.where(scale > 0, scale, np.inf)
+        out[f"{name}_pull_max"] = float(pull.max())
+        out[f"{name}_pull_rms"] = float(np.sqrt(np.mean(pull**2)))
+    out["theta_pull"] = float(abs(sa["theta_deg"] - sb["theta_deg"]) / np.hypot(sa["theta_err_deg"], sb["theta_err_deg"]))
+    return out
