@@ -48,7 +48,9 @@ from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS, Settings, judge_
 from drumflow_base.io import atomic_open, write_json
 from drumflow_base.profile_table import read_profile_table
 from model import fit_profile_file
+from model.errors import ModelError
 from model.profile_fit import DEFAULT_WALL_MARGIN
+from model.rivals import STRESS_INPUT_COLUMNS, compare_profile_file
 
 __all__ = ["CASE_COLUMNS", "assemble_case_table", "judge_campaign", "judge_campaign_file", "prepare_case", "read_case_table",
            "scene_family", "write_case_table"]
@@ -269,6 +271,7 @@ def prepare_case(row: Mapping, *, wall_margin: float, settings: Settings) -> dic
     case.update(record=record, full_record=full, shapes=shapes)
     if row.get("variants"):
         _add_analysis_spread(case, row["variants"], form=case["form_used"], kwargs=kwargs)
+    shapes["rivals"] = _rivals(row, wall_margin)
     case["preconditions"] = _preconditions(case, record, shapes, settings)
     return case
 
@@ -327,6 +330,26 @@ def _add_analysis_spread(case: dict, variants: Sequence[str], *, form: str, kwar
     case["variants"] = [{"profiles": v["profiles"], "status": v["status"], "theta_deg": v["theta_deg"],
                          **{key: (v["shapes"].get(key) or {}).get("value") for key in SPREAD_MEASURES},
                          "R": ((v["record"].get("fit") or {}).get("R"))} for v in seen]
+
+
+def _rivals(row: Mapping, wall_margin: float) -> dict | None:
+    """Local mu(I) and non-local fluidity against Bonamy-Mills on the case's measured stress, or None without one.
+
+    Only a profile that carries the contact stress (postproc.stress, with the
+    scene's ``output.contacts``) can be compared; a fit that fails says why.
+    """
+    with open(row["profiles"], encoding="utf-8") as handle:
+        header = {name.strip() for name in handle.readline().split(",")}
+    if not set(STRESS_INPUT_COLUMNS) <= header:
+        return None
+    try:
+        result = compare_profile_file(row["profiles"], wall_margin=wall_margin, noise_floor=row.get("noise_floor"))
+    except ModelError as exc:
+        return {"reason": str(exc)}
+    return {score.model: {"n_params": score.n_params, "chi2": score.chi2, "chi2_red": score.chi2_red,
+                          "p_value": score.p_value, "aic": score.aic, "bic": score.bic,
+                          "creep_residual": score.creep_residual, "creep_rows": score.creep_rows}
+            for score in result["scores"]}
 
 
 def _case_row(case: dict) -> dict:

@@ -74,6 +74,8 @@ class Settings:
     """|ln(T_top / T_bottom)| across the flowing layer: a factor 2."""
     surface_shear_delta_aic: float = 4.0
     """Summed Delta AIC (in units of the better fit's reduced chi^2) that prefers one form."""
+    creep_nonlocal_delta_chi2: float = 4.0
+    """Summed creep chi^2 difference, local mu(I) minus non-local fluidity, that tells them apart."""
     froude_rolling_max: float = 0.01
     """Omega^2 H below which a drum rolls (Mellmann 2001: rolling up to about 1e-2)."""
     froude_cascading_max: float = 0.1
@@ -550,6 +552,42 @@ def judge_surface_shear(cases, settings, claim):
                 details={"per_case": {c["case"]: s for c, s in items}})
 
 
+def judge_creep_needs_nonlocal(cases, settings, claim):
+    """Does a local model fail in the creep where a non-local one holds? Local mu(I) against non-local fluidity."""
+    used, left = _eligible(cases, claim)
+    items = []
+    for case in used:
+        rivals = case["shapes"].get("rivals")
+        if not rivals:
+            left.append(f"{case['case']}: its profile carries no contact stress (turn on output.contacts)")
+        elif "reason" in rivals:
+            left.append(f"{case['case']}: {rivals['reason']}")
+        else:
+            items.append((case, rivals))
+    tol = settings.creep_nonlocal_delta_chi2
+    if not items:
+        return _row(claim, settings, verdict="not tested", tolerance=tol, evidence=f"no case has a stress profile{_left_out(left)}",
+                    decide_with="cases run with output.contacts: true, their stress coarse-grained (postproc.stress)")
+    total, per_case = 0.0, []
+    for case, r in items:
+        local, nonlocal_ = r["local_mu_I"], r["nonlocal_fluidity"]
+        scale = max(1.0, min(local["chi2_red"], nonlocal_["chi2_red"]))
+        delta = local["creep_rows"] * (local["creep_residual"] ** 2 - nonlocal_["creep_residual"] ** 2) / scale
+        total += delta
+        per_case.append(f"{case['case']}: {delta:+.3g} (creep residual {local['creep_residual']:.3g} local against"
+                        f" {nonlocal_['creep_residual']:.3g} non-local; AIC {local['aic']:.4g}, {nonlocal_['aic']:.4g},"
+                        f" Bonamy-Mills {r['bonamy_mills']['aic']:.4g})")
+    verdict = "holds" if total > tol else ("fails" if total < -tol else "inconclusive")
+    evidence = (f"summed chi2 of the creep rows, local mu(I) minus non-local fluidity, each in units of its case's better"
+                f" reduced chi2 = {total:+.3g} over {len(items)} case(s); " + "; ".join(per_case) + _left_out(left))
+    criterion = (f"the creep needs a non-local model when local mu(I) fits the creep rows worse than non-local fluidity by"
+                 f" more than {tol:g} in summed chi2 (creep_nonlocal_delta_chi2); it does not when the difference is"
+                 f" below -{tol:g}")
+    return _row(claim, settings, verdict=verdict, measured=total, tolerance=tol, criterion=criterion, evidence=evidence,
+                decide_with="more cases with contact stress" if verdict == "inconclusive" else "",
+                details={"per_case": {c["case"]: r for c, r in items}})
+
+
 CLAIMS: dict[str, Claim] = {c.claim_id: c for c in (
     Claim("creep_exponential", "in the static phase the velocity decays exponentially with depth", "Eq. 11",
           "relative change of the decay rate of v across the creep window", "0", ("creep_curvature",),
@@ -586,6 +624,10 @@ CLAIMS: dict[str, Claim] = {c.claim_id: c for c in (
           " zero over lambda (the full form of Eqs. 4, 5 and 8)", "Eq. 8 and 11",
           "summed Delta AIC of the full form against Eq. 11", "> 0", ("surface_shear_delta_aic",),
           ("fitted", "steady", "rolling"), judge_surface_shear),
+    Claim("creep_needs_nonlocal", "the creep needs a non-local rheology: local mu(I) fails in the creep where"
+          " non-local fluidity holds (Jop et al. 2006; Kamrin & Koval 2012)", "Eqs. 4-5 and 8",
+          "summed creep chi2 of local mu(I) minus non-local fluidity", "> 0", ("creep_nonlocal_delta_chi2",),
+          ("fitted", "steady", "rolling"), judge_creep_needs_nonlocal),
 )}
 """The claims of the model, keyed by claim id."""
 

@@ -36,15 +36,31 @@ def test_every_claim_of_the_table_is_judged_with_every_column(model_true):
     assert list(verdicts) == list(CLAIMS) == result["claims"]
     assert set(CLAIMS) >= {"creep_exponential", "creep_length", "layer_linear", "gamma0_vs_R", "gamma0_vs_theta",
                            "gamma0_vs_restitution", "theta_linear_in_omega", "R_scaling", "nu_two_plateaus",
-                           "temperature_constant", "surface_shear"}
+                           "temperature_constant", "surface_shear", "creep_needs_nonlocal"}
     for row in verdicts.values():
         assert set(VERDICT_COLUMNS) <= set(row)
         assert row["verdict"] in ("holds", "fails", "inconclusive", "not tested")
 
 
 def test_a_precise_model_true_campaign_holds_every_claim(model_true):
+    """Every claim holds, but the rivals' comparison, which needs the contact stress the synthetic profiles lack."""
     verdicts, _ = model_true
-    assert {k: v["verdict"] for k, v in verdicts.items()} == dict.fromkeys(CLAIMS, "holds")
+    expected = {**dict.fromkeys(CLAIMS, "holds"), "creep_needs_nonlocal": "not tested"}
+    assert {k: v["verdict"] for k, v in verdicts.items()} == expected
+    assert "turn on output.contacts" in verdicts["creep_needs_nonlocal"]["evidence"]
+
+
+def test_the_committed_stress_profiles_say_the_creep_needs_a_nonlocal_model(tmp_path):
+    """benchmarks/results/rivals: local mu(I) stops where the DEM creeps on (issue: rivals)."""
+    import shutil
+    from pathlib import Path
+
+    rivals = Path(__file__).resolve().parents[3] / "benchmarks" / "results" / "rivals"
+    shutil.copy(rivals / "campaign.csv", tmp_path / "campaign.csv")
+    shutil.copytree(rivals / "profiles", tmp_path / "profiles")
+    row = {v["claim_id"]: v for v in judge_campaign(read_case_table(tmp_path / "campaign.csv"))["verdicts"]}
+    assert row["creep_needs_nonlocal"]["verdict"] == "holds"
+    assert row["creep_needs_nonlocal"]["measured"] > Settings().creep_nonlocal_delta_chi2
 
 
 def test_a_model_true_campaign_in_the_full_form_prefers_the_full_form(tmp_path_factory):
