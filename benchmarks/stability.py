@@ -34,7 +34,7 @@ Groups (the numerical controls are the smoke scene's unless a group says):
 - ``omega``: Omega from 1e-5 to 3 sqrt(g/d) at 0.12 of the Rayleigh time
   (the accuracy trade-off in ``docs/benchmarks.md`` leaves theta unchanged
   there), turning long enough to tilt the bed and see several avalanches.
-- ``omega_h20``: a few rates in the default drum (H = 20 d), to see how
+- ``omega_h20``: the slow rates in the default drum (H = 20 d), to see how
   the avalanching boundary moves with the drum size.
 - ``fill``, ``restitution``, ``thickness``: one knob at a time at
   Omega = 0.03, 0.12 of the Rayleigh time.
@@ -57,14 +57,15 @@ from typing import Any
 
 import numpy as np
 
-from dem_cases import physics
+from dem_cases import physics, regimes
 from dem_cases.deck import render_deck
 from dem_cases.diagnostics import compute_diagnostics
 from dem_cases.errors import SceneError
-from drumflow_base.errors import DrumflowError
+from dem_cases.regimes import predict_regime
 from dem_cases.runner import merged_rows, previous_logs, run_case
 from dem_cases.schedule import SETTLE_TIME, plan_fill
 from dem_cases.spec import Duration, Scene, builtin_scene, load_scene, parse_scene
+from drumflow_base.errors import DrumflowError
 from drumflow_base.io import atomic_open, write_json
 
 HERE = Path(__file__).resolve().parent
@@ -125,7 +126,7 @@ def _omega_cases() -> list[Case]:
 def _omega_h20_cases() -> list[Case]:
     return [Case("omega_h20", f"h20_omega{omega:g}", {"drum.omega": omega, "numerics.timestep_fraction": SWEEP_DT},
                  base="default", tilt_phases=True)
-            for omega in (0.002, 0.003, 0.005, 0.007, 0.01)]
+            for omega in (0.001, 0.002, 0.003)]
 
 
 def _knob_cases() -> list[Case]:
@@ -300,7 +301,7 @@ def surface_shape(rundir: Path, scene: Scene) -> dict:
         if sums is None or sums.size != edges.size - 1:
             sums, weights, fixed_edges = np.zeros(edges.size - 1), np.zeros(edges.size - 1), edges / half_chord
         edges = fixed_edges * half_chord
-        x, z = surface.coordinates(plane.X, plane.Y)
+        x, _ = surface.coordinates(plane.X, plane.Y)
         counts, _ = np.histogram(x, bins=edges)
         centres = 0.5 * (edges[:-1] + edges[1:])
         wall = -surface.offset - np.sqrt(np.maximum(radius**2 - centres**2, 0.0))
@@ -388,7 +389,7 @@ COLUMNS = [
     "avalanche_drop_deg", "centroid_distance_ratio",
     "surface_central_rms", "surface_deviation", "surface_s_amplitude", "surface_bulge",
     "surface_theta_centre_deg", "surface_theta_chord_deg",
-    "measured_regime", "predicted_regime", "predicted_flags",
+    "measured_regime", "measured_flags", "predicted_regime", "predicted_flags",
 ]
 
 
@@ -412,14 +413,14 @@ def table_row(rundir: Path) -> dict:
         "timestep_fraction_hertz": derived["timestep_fraction_hertz"],
     })
     try:
-        from dem_cases.regimes import predict_regime
-
-        predicted = predict_regime(Scene.model_validate(scene) if record["inside_schema"] else
-                                   Scene.model_construct(**_construct(scene)))
+        predicted = predict_regime(parse_scene(scene, source="scene.json"))
+    except SceneError as exc:
+        predicted = None
+        row["predicted_regime"] = "refused"
+        row["predicted_flags"] = str(exc).removeprefix("scene.json: ")
+    if predicted is not None:
         row["predicted_regime"] = predicted.regime
         row["predicted_flags"] = " ".join(predicted.flags)
-    except (ImportError, DrumflowError, ValueError):
-        pass
     if record["status"] == "finished":
         # Rebuilt from the logs with the current code, so that a change of the detector needs no new run.
         rows, loops, _ = merged_rows(previous_logs(rundir))
@@ -433,23 +434,8 @@ def table_row(rundir: Path) -> dict:
         row["kinetic_energy_steady"] = float(np.mean([series["kinetic_energy"][i] for i in window]))
         row.update({key: value for key, value in diagnostics["flow_regime_measures"].items() if key in COLUMNS})
         row["measured_regime"] = diagnostics["flow_regime"]
+        row["measured_flags"] = " ".join(diagnostics["flow_regime_flags"])
     return {key: _round(row.get(key)) for key in COLUMNS}
-
-
-def _construct(scene: dict) -> dict:
-    """Plain scene data as nested models without validation (for variants outside the schema)."""
-    from dem_cases import spec
-
-    groups = {"drum": spec.Drum, "grains": spec.Grains, "friction": spec.FrictionCoefficients,
-              "numerics": spec.Numerics, "phases": spec.Phases}
-    out = {"seed": scene["seed"]}
-    for name, model in groups.items():
-        values = dict(scene[name])
-        for key, value in values.items():
-            if isinstance(value, dict):
-                values[key] = spec.Duration.model_validate(value)
-        out[name] = model.model_construct(**values)
-    return out
 
 
 def write_table(workdir: Path, output: Path) -> list[dict]:
@@ -481,29 +467,36 @@ def write_figure(workdir: Path, table: Path, output: Path) -> None:
     rows = pd.read_csv(table)
     fig = Figure(figsize=(15, 4.6), layout="constrained")
     ax_theta, ax_froude, ax_dt = fig.subplots(1, 3)
-    for case, label in (("omega0.002", "Omega = 0.002 (Fr 4e-5)"), ("omega0.01", "Omega = 0.01 (Fr 1e-3)"),
-                        ("omega0.03", "Omega = 0.03 (Fr 0.009)")):
-        found = _series(workdir, "omega", case)
+    for group, case, label in (("omega", "omega0.002", "H = 10 d, Omega = 0.002: avalanching"),
+                               ("omega", "omega0.03", "H = 10 d, Omega = 0.03: rolling"),
+                               ("omega_h20", "h20_omega0.001", "H = 20 d, Omega = 0.001: avalanching"),
+                               ("omega_h20", "h20_omega0.003", "H = 20 d, Omega = 0.003: rolling")):
+        found = _series(workdir, group, case)
         if found is None:
             continue
         t, theta = found
         keep = t >= 0
         ax_theta.plot(t[keep], theta[keep], lw=0.8, label=label)
     ax_theta.set(xlabel="time since the drum started (sqrt(d/g))", ylabel="theta from the centroid (deg)",
-                 title="H = 10 d: avalanches, then rolling")
+                 title="the sawtooth of avalanches, and rolling", xlim=(0, 1200), ylim=(20, 50))
     ax_theta.legend(fontsize=8)
 
     omega = rows[(rows.group == "omega") & (rows.status == "finished") & (rows.froude > 0)].sort_values("froude")
     ax_froude.semilogx(omega.froude, omega.rigid_rise_fraction, "o-", label="time theta rises with the drum")
     ax_froude.semilogx(omega.froude, omega.centroid_distance_ratio, "s-", label="centroid distance / settled")
-    ax_froude.semilogx(omega.froude, omega.surface_deviation / omega.radius, "^-",
-                       label="surface: largest distance from the central line / H")
+    surface = omega[omega.measured_regime.isin(["avalanching", "rolling"])]
+    ax_froude.semilogx(surface.froude, 10 * surface.surface_s_amplitude / surface.radius, "^-",
+                       label="10 x the S of the surface (cubic part at the chord's ends) / H")
     h20 = rows[(rows.group == "omega_h20") & (rows.status == "finished")].sort_values("froude")
     if len(h20):
         ax_froude.semilogx(h20.froude, h20.rigid_rise_fraction, "o--", color="C0", mfc="none",
-                           label="same, H = 20 d")
-    ax_froude.set(xlabel="Froude number Omega^2 H", ylabel="measure", title="the regimes by Froude number",
-                  ylim=(-0.05, 1.2))
+                           label="time theta rises with the drum, H = 20 d")
+    for name, value in (("cascading", "FROUDE_CASCADING"), ("cataracting", "FROUDE_CATARACTING"),
+                        ("centrifuging", "FROUDE_CENTRIFUGING")):
+        ax_froude.axvline(getattr(regimes, value), color="0.6", lw=0.8, ls=":")
+        ax_froude.text(getattr(regimes, value), 1.13, name, fontsize=7, rotation=90, va="top", ha="right")
+    ax_froude.set(xlabel="Froude number Omega^2 H", ylabel="measure", title="H = 10 d: the regimes by Froude number",
+                  ylim=(-0.1, 1.2))
     ax_froude.legend(fontsize=7)
 
     steps = rows[rows.group == "timestep"]
@@ -517,7 +510,7 @@ def write_figure(workdir: Path, table: Path, output: Path) -> None:
             ax_dt.semilogy(lost.timestep_fraction_hertz, np.full(len(lost), 1.0), "x", color=colour, ms=9,
                            label=f"E = {modulus:.0e} Pa: grains lost")
     ax_dt.set(xlabel="time step / Hertz time at the impact speed", ylabel="m g d per grain",
-              title="time step: the settled bed heats, then LIGGGHTS loses grains")
+              title="time step: the bed heats, then grains are lost")
     ax_dt.legend(fontsize=7)
     output.parent.mkdir(parents=True, exist_ok=True)
     with atomic_open(output, "wb") as handle:

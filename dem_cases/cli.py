@@ -22,8 +22,8 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from dem_cases.deck import DUMP_PATTERN, render_deck, stage_run_folder
-from dem_cases.runner import run_case, run_lock
 from dem_cases.regimes import estimate_cost, predict_regime
+from dem_cases.runner import run_case, run_lock
 from dem_cases.schedule import plan_schedule
 from dem_cases.spec import load_scene
 from drumflow_base.cli import ArgumentParser, run_cli
@@ -68,7 +68,8 @@ def build_parser() -> ArgumentParser:
 
 def _numbers_line(numbers: dict) -> str:
     n = numbers
-    return (f"Froude number Omega^2 H = {n['froude']:.3g}; the drum turns {n['revolutions']:.3g} revolutions"
+    return (f"Omega = {n['omega']:.3g} (avalanching below {n['avalanching_omega']:.2g} at this H);"
+            f" Froude number Omega^2 H = {n['froude']:.3g}; the drum turns {n['revolutions']:.3g} revolutions"
             f" ({n['rotation_before_average_rad']:.3g} rad before averaging, {n['rotation_averaged_rad']:.3g} rad"
             f" averaged); {n['grains_across_drum']:g} grains across the drum, a bed {n['bed_depth']:.3g} d deep at"
             f" the centre, a gap of {n['layers_across_gap']:g} d; R = {n['flowing_layer_thickness']:.3g} d by Eq. 17"

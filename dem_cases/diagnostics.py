@@ -157,7 +157,7 @@ def theta_rise_statistics(time, theta_deg, omega: float, window: float = RATE_WI
     if t.size < 3 or not t[-1] > t[0]:
         return _empty_rise_statistics(0.0)
     spacing = float((t[-1] - t[0]) / (t.size - 1))
-    m = max(3, int(round(window / spacing)) // 2 * 2 + 1)
+    m = max(3, round(window / spacing) // 2 * 2 + 1)
     spans = float((t[-1] - t[0]) / window)
     if t.size < 2 * m:
         return _empty_rise_statistics(spans)

@@ -7,9 +7,11 @@ a scene that say whether it will give such a flow, and the boundaries,
 measured with real LIGGGHTS runs (``benchmarks/stability.py``, the numbers
 in ``docs/stability.md``), beyond which it will not:
 
+- by the rotation rate against a boundary measured at two drum sizes
+  (:func:`avalanching_omega`): ``avalanching`` (discrete avalanches, a
+  sawtooth in theta) below it, ``rolling`` above;
 - by the Froude number :math:`\mathrm{Fr} = \Omega^2 H` (in the project's
-  units, the centripetal acceleration of the wall over g): ``avalanching``
-  (discrete avalanches, a sawtooth in theta), ``rolling``, ``cascading``
+  units, the centripetal acceleration of the wall over g): ``cascading``
   (an S-shaped surface), ``cataracting`` (grains fly across the drum) and
   ``centrifuging`` (the bed rides round on the wall);
 - by how far the drum turns: ``static``, a drum that never turns far enough
@@ -51,11 +53,21 @@ MODEL_REGIMES = ("rolling",)
 
 # --- boundaries, measured (docs/stability.md) ---------------------------------------------
 
-FROUDE_ROLLING = 1.0e-3
-"""Froude number Omega^2 H above which the bed rolls instead of avalanching (H = 10 d: avalanches up to 4.9e-4)."""
+AVALANCHING_OMEGA = ((10.0, 0.0084), (20.0, 0.0014))
+"""(H, Omega): the rotation rate below which the bed avalanches, measured at two drum sizes.
 
-FROUDE_STEADY = 2.25e-3
-"""Froude number from which the rolling is steady; between FROUDE_ROLLING and this, avalanches come and go."""
+Each is the geometric mean of the fastest rate that avalanched and the
+slowest that rolled: at H = 10 d, 0.007 and 0.01 (Froude 4.9e-4 and 1e-3);
+at H = 20 d, 0.001 and 0.002 (2e-5 and 8e-5). The boundary is not a Froude
+number: it falls six times for a doubling of H, as the avalanches shrink
+(falls of 8.5-17 deg at H = 10 d, 6.8 deg at H = 20 d). Between the two sizes
+it is interpolated in log H and log Omega; below H = 10 d it is held; above
+H = 20 d it falls as 1/H, the avalanche lasting as long as it takes to cross
+the drum (an extrapolation: see :func:`avalanching_omega`).
+"""
+
+NEAR_AVALANCHING_FACTOR = 1.75
+"""Up to this many times the avalanching rate, avalanches come and go (H = 10 d: at 0.01; steady from 0.015)."""
 
 FROUDE_CASCADING = 0.03
 """Froude number above which the free surface is S-shaped (cascading).
@@ -65,13 +77,13 @@ was 0.01-0.03 H up to Fr = 0.009, 0.05 H at 0.025 and 0.08 H at 0.049, where
 the chord was 3.6 deg steeper than the centre.
 """
 
-FROUDE_CATARACTING = 0.6
+FROUDE_CATARACTING = 0.5
 """Froude number above which grains fly across the drum (cataracting): at H = 10 d the bed's centroid moved
-in to 0.88 of its settled distance at Fr = 0.4 and to 0.54 at 0.9."""
+in to 0.88 of its settled distance at Fr = 0.4 and to 0.79 at 0.625."""
 
-FROUDE_CENTRIFUGING = 1.5
-"""Froude number above which the bed rides round on the wall (centrifuging): centroid at 0.54 of its
-settled distance at Fr = 0.9, 0.07 at 2.5 (H = 10 d)."""
+FROUDE_CENTRIFUGING = 1.4
+"""Froude number above which the bed rides round on the wall (centrifuging): centroid at 0.33 of its
+settled distance at Fr = 1.225, 0.24 at 1.6 (H = 10 d)."""
 
 TIMESTEP_BLOWUP_HERTZ = 0.359
 """Smallest time step, as a fraction of the Hertz time at the impact speed, at which a run lost grains.
@@ -97,7 +109,7 @@ AVALANCHE_ANGLE = 0.15
 SINGLE_LAYER_GAP = 2.0
 """Gap W (d) below which two grains cannot sit side by side across it."""
 
-THIN_BED_DEPTH = 6.0
+THIN_BED_DEPTH = 5.5
 """Depth (d) of the level bed at the drum centre below which the bed slides on the wall.
 
 Measured at Froude 0.009 (benchmarks/results/stability.csv): half-filled
@@ -210,6 +222,30 @@ class Prediction:
                 "warnings": list(self.warnings), "numbers": self.numbers}
 
 
+def avalanching_omega(radius: float) -> float:
+    """The rotation rate (sqrt(g/d)) below which a drum of radius `radius` (d) avalanches instead of rolling.
+
+    From :data:`AVALANCHING_OMEGA`: held below the smaller measured drum,
+    interpolated in log-log between the two, and beyond the larger one
+    falling as 1/H (Rajchenbach's criterion, the avalanche angle over the
+    avalanche's duration, with a duration that grows as the drum's chord).
+
+    Examples
+    --------
+    >>> avalanching_omega(10.0), avalanching_omega(5.0)
+    (0.0084, 0.0084)
+    >>> round(avalanching_omega(40.0), 5)
+    0.0007
+    """
+    (h_small, w_small), (h_large, w_large) = AVALANCHING_OMEGA
+    if radius <= h_small:
+        return w_small
+    if radius <= h_large:
+        slope = math.log(w_large / w_small) / math.log(h_large / h_small)
+        return w_small * (radius / h_small) ** slope
+    return w_large * h_large / radius
+
+
 def flowing_layer_thickness(omega: float, radius: float, shear_rate: float = SHEAR_RATE) -> float:
     r"""R of Eq. 17 of Bonamy & Mills, :math:`R = H (4 \Omega / 3 \dot\gamma_0)^{1/2}` (d).
 
@@ -231,7 +267,8 @@ def scene_numbers(scene: Scene, schedule: Schedule | None = None) -> dict:
     Returns
     -------
     dict
-        ``froude`` (Omega^2 H), ``rotation_before_average_rad`` and
+        ``froude`` (Omega^2 H), ``omega``, ``radius``, ``avalanching_omega``
+        (:func:`avalanching_omega` at this H), ``rotation_before_average_rad`` and
         ``rotation_averaged_rad`` (how far the drum turns in the transient and
         in the averaging), ``revolutions`` (the whole rotating run),
         ``grains_across_drum`` (2H), ``bed_depth`` (the level bed's depth at the
@@ -250,6 +287,9 @@ def scene_numbers(scene: Scene, schedule: Schedule | None = None) -> dict:
     times = scene.contact_times
     return {
         "froude": drum.omega**2 * drum.radius,
+        "omega": drum.omega,
+        "radius": drum.radius,
+        "avalanching_omega": avalanching_omega(drum.radius),
         "rotation_before_average_rad": drum.omega * transient,
         "rotation_averaged_rad": drum.omega * average,
         "revolutions": drum.omega * (transient + average) / (2.0 * math.pi),
@@ -267,18 +307,29 @@ def scene_numbers(scene: Scene, schedule: Schedule | None = None) -> dict:
     }
 
 
+def _avalanching_source(radius: float) -> str:
+    (h_small, _), (h_large, _) = AVALANCHING_OMEGA
+    if radius <= h_small:
+        return f"measured at H = {h_small:g} d, held for smaller drums"
+    if radius <= h_large:
+        return f"interpolated between H = {h_small:g} and {h_large:g} d"
+    return f"measured at H = {h_large:g} d and extrapolated as 1/H"
+
+
 def _regime(n: dict) -> tuple[str, str]:
     fr = n["froude"]
     turned = n["rotation_before_average_rad"] + n["rotation_averaged_rad"]
+    boundary = n["avalanching_omega"]
     if turned < FIRST_AVALANCHE_ANGLE and fr < FROUDE_CASCADING:
         return "static", (f"the drum turns {turned:.3g} rad in the whole run, less than the"
                           f" {FIRST_AVALANCHE_ANGLE} rad that tilts a level bed to its first avalanche:"
                           " the bed never flows")
-    if fr < FROUDE_ROLLING:
-        return "avalanching", f"Froude number Omega^2 H = {fr:.3g} < {FROUDE_ROLLING:g}: discrete avalanches"
+    if n["omega"] < boundary:
+        return "avalanching", (f"Omega = {n['omega']:.3g} < {boundary:.2g}, the avalanching boundary at"
+                               f" H = {n['radius']:g} d ({_avalanching_source(n['radius'])}): discrete avalanches")
     if fr < FROUDE_CASCADING:
-        return "rolling", (f"Froude number Omega^2 H = {fr:.3g}, between {FROUDE_ROLLING:g} (avalanching below)"
-                           f" and {FROUDE_CASCADING:g} (cascading above)")
+        return "rolling", (f"Omega = {n['omega']:.3g} above the avalanching boundary {boundary:.2g} and Froude"
+                           f" number Omega^2 H = {fr:.3g} below {FROUDE_CASCADING:g} (cascading above)")
     if fr < FROUDE_CATARACTING:
         return "cascading", (f"Froude number Omega^2 H = {fr:.3g}, between {FROUDE_CASCADING:g} and"
                              f" {FROUDE_CATARACTING:g}: an S-shaped surface")
@@ -300,33 +351,37 @@ _REGIME_WARNINGS = {
 
 def _flags(n: dict, regime: str) -> list[tuple[str, str]]:
     flags = []
+
+    def flag(name: str, text: str) -> None:
+        flags.append((name, text))
+
     if n["layers_across_gap"] < SINGLE_LAYER_GAP:
-        flags.append(("single_layer", f"the gap W = {n['layers_across_gap']:g} d is under {SINGLE_LAYER_GAP:g} d:"
-                                      " one layer of grains, which cannot pass each other across it"))
+        flag("single_layer", f"the gap W = {n['layers_across_gap']:g} d is under {SINGLE_LAYER_GAP:g} d: one layer"
+                             " of grains, which cannot pass each other across it")
     if n["bed_depth"] < THIN_BED_DEPTH:
-        flags.append(("thin_bed", f"the bed is {n['bed_depth']:.3g} d deep at the drum centre (< {THIN_BED_DEPTH:g} d):"
-                                  " too thin for a flowing layer over a creeping bed"))
+        flag("thin_bed", f"the bed is {n['bed_depth']:.3g} d deep at the drum centre (< {THIN_BED_DEPTH:g} d): it"
+                         " slides on the drum wall instead of turning with it (measured)")
     if regime in ("rolling", "cascading"):
         if n["radius_over_layer"] < SCALE_SEPARATION:
-            flags.append(("thick_layer", f"H/R = {n['radius_over_layer']:.2g} < {SCALE_SEPARATION:g}"
-                                         f" (R = {n['flowing_layer_thickness']:.2g} d by Eq. 17): the model needs R << H"))
+            flag("thick_layer", f"H/R = {n['radius_over_layer']:.2g} < {SCALE_SEPARATION:g}"
+                                f" (R = {n['flowing_layer_thickness']:.2g} d by Eq. 17): the model needs R << H")
         if n["layer_over_lambda"] < 1.0:
-            flags.append(("layer_within_lambda", f"R = {n['flowing_layer_thickness']:.2g} d (Eq. 17) is under"
-                                                 f" lambda = {SCREENING_LENGTH:g} d: the model needs R >> lambda"))
+            flag("layer_within_lambda", f"R = {n['flowing_layer_thickness']:.2g} d (Eq. 17) is under"
+                                        f" lambda = {SCREENING_LENGTH:g} d: the model needs R >> lambda")
         if n["rotation_before_average_rad"] < FIRST_AVALANCHE_ANGLE:
-            flags.append(("short_transient", f"the drum turns {n['rotation_before_average_rad']:.2g} rad before the"
-                                             f" averaging starts, less than the {FIRST_AVALANCHE_ANGLE} rad that tilts"
-                                             " the bed to flow: the averaging sees the bed still tilting"))
-    if regime == "rolling" and n["froude"] < FROUDE_STEADY:
-        flags.append(("near_avalanching", f"Froude number {n['froude']:.3g} < {FROUDE_STEADY:g}: avalanches come"
-                                          " and go (measured at H = 10 d, Fr = 1e-3)"))
+            flag("short_transient", f"the drum turns {n['rotation_before_average_rad']:.2g} rad before the averaging"
+                                    f" starts, less than the {FIRST_AVALANCHE_ANGLE} rad that tilts the bed to flow:"
+                                    " the averaging sees the bed still tilting")
+    if regime == "rolling" and n["omega"] < NEAR_AVALANCHING_FACTOR * n["avalanching_omega"]:
+        flag("near_avalanching", f"Omega = {n['omega']:.3g} is within {NEAR_AVALANCHING_FACTOR:g} times the"
+                                 f" avalanching boundary {n['avalanching_omega']:.2g}: avalanches come and go")
     if regime == "avalanching" and n["rotation_averaged_rad"] < 2.0 * AVALANCHE_ANGLE:
-        flags.append(("few_avalanches", f"the drum turns {n['rotation_averaged_rad']:.2g} rad while averaging, room"
-                                        f" for fewer than two avalanches ({AVALANCHE_ANGLE} rad apart)"))
+        flag("few_avalanches", f"the drum turns {n['rotation_averaged_rad']:.2g} rad while averaging, room for fewer"
+                               f" than two avalanches ({AVALANCHE_ANGLE} rad apart)")
     low, high = FILL_RANGE
     if not low <= n["fill_fraction"] <= high:
-        flags.append(("fill_off_half", f"fill fraction {n['fill_fraction']:g} outside {low:g}-{high:g}: the"
-                                       " surface is not flat at the drum centre"))
+        flag("fill_off_half", f"fill fraction {n['fill_fraction']:g} outside {low:g}-{high:g}: the bed slides on the"
+                              " wall (below) or its surface bends at the centre (above)")
     return flags
 
 

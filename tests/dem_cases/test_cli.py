@@ -36,8 +36,9 @@ def test_check_prints_regime_numbers_cost_and_warnings(capsys):
     assert status == 0 and err == ""
     lines = lines_of(out)
     assert lines[0].endswith("smoke.yaml: valid scene")
-    assert lines[1].startswith("regime: rolling (Froude number Omega^2 H = 0.009, between")
-    assert lines[2].startswith("numbers: Froude number Omega^2 H = 0.009;")
+    assert lines[1].startswith("regime: rolling (Omega = 0.03 above the avalanching boundary 0.0084 and Froude number")
+    assert lines[2].startswith("numbers: Omega = 0.03 (avalanching below 0.0084 at this H); Froude number"
+                               " Omega^2 H = 0.009;")
     assert lines[3].startswith("cost: ")
     assert [line for line in lines if line.startswith("warning: ")] == [lines[4]]
     assert "layer_within_lambda" in lines[4]

@@ -134,28 +134,41 @@ def _at_froude(data, froude):
 
 
 @pytest.mark.parametrize(("low", "high", "regime"), [
-    (None, "FROUDE_ROLLING", "avalanching"),
-    ("FROUDE_ROLLING", "FROUDE_CASCADING", "rolling"),
     ("FROUDE_CASCADING", "FROUDE_CATARACTING", "cascading"),
     ("FROUDE_CATARACTING", "FROUDE_CENTRIFUGING", "cataracting"),
     ("FROUDE_CENTRIFUGING", None, "centrifuging"),
 ])
-def test_the_froude_number_orders_the_regimes(default_data, low, high, regime):
-    lo = getattr(regimes, low) if low else getattr(regimes, high) / 10
+def test_the_froude_number_orders_the_fast_regimes(default_data, low, high, regime):
+    lo = getattr(regimes, low)
     hi = getattr(regimes, high) if high else lo * 10
-    data = default_data
-    # long enough phases that the drum turns far: 20 revolutions of averaging
-    data["phases"]["transient"] = {"revolutions": 5.0}
-    data["phases"]["average"] = {"revolutions": 20.0}
-    data["numerics"]["dump_interval"] = {"revolutions": 0.5}
-    prediction = predict_regime(_at_froude(data, math.sqrt(lo * hi)))
+    prediction = predict_regime(_at_froude(default_data, math.sqrt(lo * hi)))
     assert prediction.regime == regime
     assert_allclose(prediction.numbers["froude"], math.sqrt(lo * hi), rtol=1e-9)
 
 
+@pytest.mark.parametrize(("omega", "regime"), [(0.001, "avalanching"), (0.0013, "avalanching"),
+                                               (0.0015, "rolling"), (0.01, "rolling")])
+def test_the_avalanching_boundary_of_the_default_drum(default_data, omega, regime):
+    # H = 20 d: measured avalanching at 0.001, rolling at 0.002; the boundary is their geometric mean, 0.0014
+    default_data["phases"]["transient"] = {"seconds": 20.0}  # long enough to tilt the bed at these rates
+    prediction = predict_regime(_scene(default_data, drum__omega=omega))
+    assert prediction.regime == regime
+    assert_allclose(prediction.numbers["avalanching_omega"], 0.0014, rtol=1e-12)
+
+
+@pytest.mark.parametrize(("radius", "omega"), [(5.0, 0.0084), (10.0, 0.0084), (14.142135623730951, 0.0034292856),
+                                               (20.0, 0.0014), (40.0, 0.0007), (75.0, 0.0014 * 20 / 75)])
+def test_the_avalanching_boundary_is_held_interpolated_and_extrapolated(radius, omega):
+    # halfway in log H between 10 and 20 d: the geometric mean of 0.0084 and 0.0014
+    assert_allclose(regimes.avalanching_omega(radius), omega, rtol=1e-7)
+
+
 def test_the_boundaries_are_ordered():
-    assert (regimes.FROUDE_ROLLING < regimes.FROUDE_CASCADING < regimes.FROUDE_CATARACTING
-            < regimes.FROUDE_CENTRIFUGING)
+    assert regimes.FROUDE_CASCADING < regimes.FROUDE_CATARACTING < regimes.FROUDE_CENTRIFUGING
+    (h_small, w_small), (h_large, w_large) = regimes.AVALANCHING_OMEGA
+    assert h_small < h_large and w_small > w_large  # bigger drums roll at lower rates
+    # the avalanching boundary lies below the cascading one at both measured sizes
+    assert w_small**2 * h_small < regimes.FROUDE_CASCADING and w_large**2 * h_large < regimes.FROUDE_CASCADING
     assert regimes.REGIMES[0] == "static" and regimes.REGIMES[-1] == "centrifuging"
 
 
@@ -211,9 +224,17 @@ def test_the_time_step_bounds_stay_below_the_measured_blow_up():
 
 
 def test_a_drum_between_avalanching_and_steady_rolling_is_flagged(default_data):
-    # Fr = 1.5e-3, between the measured 1e-3 (intermittent avalanches) and 2.25e-3 (steady)
-    default_data["phases"]["transient"] = {"seconds": 5.0}
-    prediction = predict_regime(_at_froude(default_data, 1.5e-3))
+    # H = 20 d, Omega = 0.002: 1.43 times the avalanching boundary 0.0014, within the factor 1.75
+    default_data["phases"]["transient"] = {"seconds": 10.0}
+    prediction = predict_regime(_scene(default_data, drum__omega=0.002))
     assert prediction.regime == "rolling"
-    # R = 20 (4 * 0.00866 / 1.95)^(1/2) = 2.67 d, under lambda, too
-    assert prediction.flags == ("layer_within_lambda", "near_avalanching")
+    assert "near_avalanching" in prediction.flags
+
+
+@pytest.mark.parametrize(("radius", "fill", "flagged"), [(6.0, 0.5, False), (4.0, 0.5, True), (10.0, 0.2, True),
+                                                         (10.0, 0.3, False)])
+def test_a_bed_under_5_5_d_deep_is_thin(smoke_data, radius, fill, flagged):
+    # measured: 4 d deep and 5.1 d deep (fill 0.2) slid on the wall; 6 d and 6.8 d (fill 0.3) did not
+    smoke_data["drum"].update(radius=radius, fill_fraction=fill)
+    smoke_data["phases"]["fill"] = {"seconds": 1.5}
+    assert ("thin_bed" in predict_regime(parse_scene(smoke_data)).flags) is flagged
