@@ -150,7 +150,7 @@ properties:
       temperature_log_span: {type: number, exclusiveMinimum: 0, default: 0.693147, description: "|ln(T_top / T_bottom)| across the flowing layer: a factor 2."}
       surface_shear_delta_aic: {type: number, exclusiveMinimum: 0, default: 4, description: "Summed Delta AIC (in units of the better fit's reduced chi^2) that prefers one form."}
       creep_nonlocal_delta_chi2: {type: number, exclusiveMinimum: 0, default: 4, description: "Summed creep chi^2 difference, local mu(I) minus non-local fluidity, that tells them apart."}
-      froude_rolling_max: {type: number, exclusiveMinimum: 0, default: 0.01, description: "Omega^2 H below which a drum rolls (Mellmann 2001: rolling up to about 1e-2)."}
-      froude_cascading_max: {type: number, exclusiveMinimum: 0, default: 0.1, description: "Omega^2 H above which it cataracts, and the model no longer applies."}
+      froude_rolling_max: {type: number, exclusiveMinimum: 0, default: 0.03, description: "Omega^2 H up to which the surface stays flat at the centre (measured: S-shaped from 0.03, docs/stability.md)."}
+      froude_cascading_max: {type: number, exclusiveMinimum: 0, default: 0.5, description: "Omega^2 H from which grains fly across the drum (measured, docs/stability.md): cataracting."}
       H_over_R_min: {type: number, exclusiveMinimum: 0, default: 3, description: "H >> R, as Eq. 17 assumes."}
       R_over_lambda_min: {type: number, exclusiveMinimum: 0, default: 1, description: "R >> lambda, as Eq. 11 assumes."}

@@ -204,17 +204,16 @@ def _preconditions(case: dict, record: dict, shapes: dict, settings: Settings) -
     if froude <= settings.froude_rolling_max:
         regime = "rolling"
     elif froude <= settings.froude_cascading_max:
-        regime = "rolling or cascading"
+        regime = "cascading"
     else:
         regime = "cataracting or beyond"
-    rolling_reason = (f"Froude number Omega^2 H = {froude:.3g}: {regime}"
-                      + (" (the surface's curvature is not measured)" if regime == "rolling or cascading" else ""))
-    rolling = froude <= settings.froude_cascading_max
     measured = case.get("flow_regime")
+    rolling = froude <= settings.froude_rolling_max and measured in (None, "rolling")
+    rolling_reason = f"Froude number Omega^2 H = {froude:.3g}: {regime} by it (flat surface up to {settings.froude_rolling_max:g})"
     if measured:
-        rolling = measured == "rolling"
-        rolling_reason = f"measured flow regime {measured} (Froude number Omega^2 H = {froude:.3g})" + (
-            "" if rolling else ": the model describes a steady rolling flow")
+        rolling_reason += f"; measured flow regime {measured}"
+    if not rolling:
+        rolling_reason += "; the model describes a steady rolling flow with a flat surface"
     ratios = {"H_over_R": shapes.get("H_over_R"), "R_over_lambda": shapes.get("R_over_lambda")}
     separated = (ratios["H_over_R"] is not None and ratios["H_over_R"] >= settings.H_over_R_min
                  and ratios["R_over_lambda"] is not None and ratios["R_over_lambda"] >= settings.R_over_lambda_min)

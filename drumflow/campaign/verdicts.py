@@ -76,10 +76,11 @@ class Settings:
     """Summed Delta AIC (in units of the better fit's reduced chi^2) that prefers one form."""
     creep_nonlocal_delta_chi2: float = 4.0
     """Summed creep chi^2 difference, local mu(I) minus non-local fluidity, that tells them apart."""
-    froude_rolling_max: float = 0.01
-    """Omega^2 H below which a drum rolls (Mellmann 2001: rolling up to about 1e-2)."""
-    froude_cascading_max: float = 0.1
-    """Omega^2 H above which it cataracts, and the model no longer applies."""
+    froude_rolling_max: float = 0.03
+    """Omega^2 H up to which the surface stays flat at the centre: measured here, it turns S-shaped from 0.03
+    (docs/stability.md, H = 10 d; Mellmann 2001 puts the end of rolling near 1e-2)."""
+    froude_cascading_max: float = 0.5
+    """Omega^2 H from which grains fly across the drum (measured, docs/stability.md): cataracting."""
     H_over_R_min: float = 3.0
     """H >> R, as Eq. 17 assumes."""
     R_over_lambda_min: float = 1.0

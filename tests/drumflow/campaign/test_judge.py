@@ -131,9 +131,10 @@ def test_a_measured_flow_regime_decides_the_rolling_precondition(table, tmp_path
     campaign = json.loads(_judge(path, tmp_path / "out").read_text())
     first, second = campaign["cases"][0]["preconditions"]["rolling"], campaign["cases"][1]["preconditions"]["rolling"]
     assert not first["ok"] and "measured flow regime avalanching" in first["reason"]
-    assert second["ok"] and "Froude number" in second["reason"]
+    assert second["ok"] and "Froude number" in second["reason"] and "measured" not in second["reason"]
     creep = {v["claim_id"]: v for v in campaign["verdicts"]}["creep_exponential"]
-    assert f"left out: {rows[0]['case']}: measured flow regime avalanching" in creep["evidence"]
+    assert f"left out: {rows[0]['case']}: Froude number" in creep["evidence"]
+    assert "measured flow regime avalanching" in creep["evidence"]
 
 
 def test_the_workflow_case_table_reads_cpu_regime_and_variants(tmp_path):

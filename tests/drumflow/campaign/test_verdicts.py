@@ -14,7 +14,7 @@ from drumflow.campaign.synthetic import Truth, write_synthetic_campaign
 from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS, Settings
 
 PRECISE = {"relative_error": 0.005, "theta_err_deg": 0.05, "floor": 5e-5}
-RATES = [{"omega": w, "H": 20.0} for w in (0.01, 0.015, 0.02, 0.03, 0.04)]
+RATES = [{"omega": w, "H": 20.0} for w in (0.01, 0.015, 0.02, 0.03, 0.035)]  # Froude <= 0.03: flat surface
 SIZES = [{"omega": 0.02, "H": h} for h in (15.0, 30.0)]
 RESTITUTIONS = [{"omega": 0.02, "H": 20.0, "restitution": e} for e in (0.3, 0.9)]
 
@@ -79,14 +79,15 @@ def test_gamma0_rising_30_percent_with_omega_fails_its_independence(tmp_path_fac
 
 
 def test_theta_curved_in_omega_fails_eq14(tmp_path_factory):
-    rates = [{"omega": w, "H": 20.0} for w in (0.005, 0.01, 0.015, 0.02, 0.03, 0.04)]
+    rates = [{"omega": w, "H": 20.0} for w in (0.005, 0.01, 0.015, 0.02, 0.03, 0.035)]
     verdicts, _ = _judge(tmp_path_factory, rates, Truth(theta_alpha=0.5, **PRECISE), seed=5)
     assert verdicts["theta_linear_in_omega"]["verdict"] == "fails"
     assert verdicts["theta_linear_in_omega"]["measured"] == pytest.approx(0.5, abs=0.2)
 
 
 def test_R_as_omega_to_the_quarter_fails_eq17(tmp_path_factory):
-    verdicts, _ = _judge(tmp_path_factory, RATES, Truth(R_omega_exponent=0.25, **PRECISE), seed=6)
+    rates = [{"omega": 0.005, "H": 20.0}, *RATES]  # a factor 7 in Omega, for the exponent's leverage
+    verdicts, _ = _judge(tmp_path_factory, rates, Truth(R_omega_exponent=0.25, **PRECISE), seed=6)
     row = verdicts["R_scaling"]
     assert row["verdict"] == "fails"
     assert row["details"]["parts"]["exponent of Omega"]["verdict"] == "fails"
@@ -96,6 +97,13 @@ def test_R_as_omega_to_the_quarter_fails_eq17(tmp_path_factory):
 def test_a_temperature_falling_through_the_layer_fails_its_constancy(tmp_path_factory):
     verdicts, _ = _judge(tmp_path_factory, RATES[:3], Truth(temperature_log_span=2.0, **PRECISE), seed=7)
     assert verdicts["temperature_constant"]["verdict"] == "fails"
+
+
+def test_a_case_whose_surface_is_not_flat_is_left_out_with_its_froude_number(tmp_path_factory):
+    verdicts, result = _judge(tmp_path_factory, RATES[:3] + [{"omega": 0.05, "H": 20.0}], Truth(**PRECISE), seed=12)
+    steep = result["cases"][-1]["preconditions"]["rolling"]
+    assert not steep["ok"] and steep["froude"] == pytest.approx(0.05)
+    assert "Froude number Omega^2 H = 0.05: cascading" in verdicts["layer_linear"]["evidence"]
 
 
 def test_two_noisy_cases_decide_nothing_and_say_what_would(tmp_path_factory):
@@ -121,7 +129,7 @@ def test_a_case_without_a_theta_error_is_left_out_of_eq14_and_the_rest_still_wei
 
 def test_restitution_is_judged_only_at_one_omega_and_one_H(tmp_path_factory):
     """Cases at other rates do not enter the restitution test, whatever their restitution."""
-    cases = RESTITUTIONS + [{"omega": 0.02, "H": 20.0}, {"omega": 0.04, "H": 20.0, "restitution": 0.1}]
+    cases = RESTITUTIONS + [{"omega": 0.02, "H": 20.0}, {"omega": 0.035, "H": 20.0, "restitution": 0.1}]
     verdicts, _ = _judge(tmp_path_factory, cases, Truth(**PRECISE), seed=10)
     row = verdicts["gamma0_vs_restitution"]
     assert row["details"]["x"] == pytest.approx([0.3, 0.9, 0.6])
