@@ -189,6 +189,13 @@ def reference_table(campaign_json, output) -> None:
     if len(spread) > 1:
         explain_phi += (f"; the series of this campaign span {min(spread):.3g}-{max(spread):.3g} deg"
                         " (a series with frictionless end walls measures their share)")
+    measured = {}
+    for c in data["cases"]:
+        if c.get("theta_deg") is not None:
+            measured.setdefault(c.get("series"), {}).setdefault(c["omega"], []).append(c["theta_deg"])
+    theta_by_series = "; ".join(
+        f"{html.escape(str(name))}: " + ", ".join(f"{sum(t) / len(t):.3g} at &Omega; = {w:g}" for w, t in sorted(rates.items()))
+        for name, rates in measured.items())
     mean_length = (sum(v for v, _ in lengths) / len(lengths)) if lengths else None
     rows = [
         ["&gamma;&#775;<sub>0</sub> (&radic;(g/d))", format_pm(shared.get("gamma0"), shared.get("gamma0_err")), "0.63", "",
@@ -197,7 +204,8 @@ def reference_table(campaign_json, output) -> None:
          "the paper fits &lambda; to the lab-frame Eq. 16 with R from Eq. 17; here R is free and the bed's rotation"
          " is measured and removed, which leaves the creep to set &lambda;/2"],
         ["&Phi;<sub>M</sub> (deg), Eq. 14", format_pm(angle.get("phi_M_deg"), angle.get("phi_M_err_deg")), "27.5",
-         "", explain_phi + (f". By series: {phi}" if phi else "")],
+         "", explain_phi + (f". Eq. 14 by series: {phi}" if phi else "")
+         + (f". &theta; (deg) measured, by series: {theta_by_series}" if theta_by_series else "")],
         ["p (rad per &radic;(g/d)), Eq. 14", format_pm(angle.get("p"), angle.get("p_err")), "32.6", "",
          "Eq. 14's p = &eta;<sub>&nu;</sub> cos&Phi;<sub>M</sub> |f'(-H)| / &nu;<sub>c</sub> falls as 1/H with"
          " f(z) = -z/H: the paper's H is 75 d"],
