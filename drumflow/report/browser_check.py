@@ -12,7 +12,6 @@ included, is a :class:`ReportCheckError`: one line and exit 2 on the
 command line.
 """
 
-import json
 import shutil
 import tempfile
 import time
