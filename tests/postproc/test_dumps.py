@@ -1,7 +1,11 @@
-"""Dump readers: the three paths give the same frames, and bad dumps fail naming file and frame."""
+"""postproc.dumps: the three paths give the same frames, bad dumps fail naming file and frame, and a real
+LIGGGHTS run of the smoke drum (marked dem) reads alike by every path and gives profiles."""
 
+import json
 import shutil
 import struct
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +24,8 @@ from postproc.dumps import (
     write_text_dump,
 )
 from postproc.errors import DumpFormatError
+from postproc.geometry import DrumGeometry
+from postproc.profiles import ProfileSettings, coarse_grain
 from tests.fuzzing import EXAMPLES, FUZZ, assert_refused, damaged_bytes, retyped_fields, run_in_process
 
 RNG_SEED = 7
@@ -382,3 +388,42 @@ def test_fuzz_python_dash_m_postproc_refuses_damaged_real_dumps_in_one_line(smok
         status, stdout, stderr = run_in_process(
             cli, ["profiles", str(dumps), "-o", str(out), "--scene", str(smoke_dir / "scene.json")])
         assert_refused(status, stdout, stderr, outputs=(out, out.with_suffix(".json")), folder=out.parent)
+
+
+# --- a real LIGGGHTS run ------------------------------------------------------------------
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.dem
+def test_smoke_drum_dumps_read_alike_and_give_profiles(tmp_path):
+    run = tmp_path / "smoke"
+    subprocess.run([sys.executable, "-m", "dem_cases", "render", str(ROOT / "dem_cases/scenes/smoke.yaml"), "-o", str(run)],
+                   check=True, capture_output=True, cwd=ROOT)
+    derived = json.loads((run / "scene.json").read_text())["derived"]
+    rotate = run / "rotate.lmp"
+    lines = rotate.read_text().splitlines()
+    at = next(i for i, line in enumerate(lines) if line.startswith("run "))
+    lines[at:at] = [f"dump frames_bin all custom {derived['dump_every_steps']} dumps/drum.*.bin {' '.join(derived['dump_columns'])}",
+                    "dump_modify frames_bin sort id pad 10"]
+    rotate.write_text("\n".join(lines) + "\n")
+    subprocess.run([sys.executable, "-m", "dem_cases", "run", str(run)], check=True, capture_output=True, cwd=ROOT, timeout=300)
+
+    geometry = DrumGeometry.from_scene(run)
+    binary = list(read_dumps(expand_dump_paths([run / "dumps"], prefer="binary"), reader="binary", columns=geometry.dump_columns))
+    for reader in ("mdanalysis", "pandas"):
+        text = list(read_dumps(expand_dump_paths([run / "dumps"], prefer="text"), reader=reader))
+        assert [f.step for f in text] == [f.step for f in binary]
+        for a, b in zip(text, binary):
+            assert_allclose(a.positions_si, b.positions_si, rtol=5.1e-6, atol=1e-8)
+            assert_allclose(a.velocities_si, b.velocities_si, rtol=5.1e-6, atol=1e-9)
+    assert binary[0].n_atoms == derived["particle_count"]
+
+    profile = coarse_grain(binary, geometry, ProfileSettings(start_frame=len(binary) // 2))
+    md = profile.metadata
+    assert 30.0 < md["theta_deg"] < 50.0
+    assert md["rotation_sense"] == "counter-clockwise"  # the scene turns the drum counter-clockwise
+    assert 0.85 * md["omega"] < md["bed_omega"] < 1.01 * md["omega"]
+    flowing = profile.velocity_rel[(profile.z > -1.5) & (profile.z < 0)]
+    assert np.all(flowing > 0.3)  # downhill at the surface
+    assert md["noise_floor"] < 0.05 * np.max(profile.velocity_rel)
