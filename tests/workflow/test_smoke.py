@@ -155,7 +155,7 @@ def test_every_case_is_fitted_or_degenerate_with_its_reason(smoke):
 
 CLAIM_IDS = ("creep_exponential", "creep_length", "layer_linear", "gamma0_vs_R", "gamma0_vs_theta",
              "gamma0_vs_restitution", "theta_linear_in_omega", "R_scaling", "nu_two_plateaus",
-             "temperature_constant", "surface_shear")
+             "temperature_constant", "surface_shear", "creep_needs_nonlocal")
 """The claims of the model that the verdict table judges."""
 
 
