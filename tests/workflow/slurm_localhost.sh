@@ -34,6 +34,11 @@ stop() {
 
 if [[ $action == stop ]]; then
     stop
+    # Leave no configuration without its controller: scontrol, which Snakemake's SLURM plugin runs
+    # whenever it is imported (every snakemake command), waits 10 s on one before it gives up.
+    if [[ -L /etc/slurm/slurm.conf && $(readlink /etc/slurm/slurm.conf) == "$dir/slurm.conf" ]]; then
+        rm -f /etc/slurm/slurm.conf
+    fi
     exit 0
 fi
 [[ $action == start ]] || cannot "unknown action '$action'"
