@@ -23,8 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from drumflow_base.errors import DrumflowError
+from drumflow_base.io import atomic_open
 
-__all__ = ["PROFILE_COLUMNS", "ProfileFormatError", "ProfileTable", "read_profile_table", "sidecar_path"]
+__all__ = ["PROFILE_COLUMNS", "ProfileFormatError", "ProfileTable", "read_profile_table", "sidecar_path",
+           "write_profile_table"]
 
 PROFILE_COLUMNS = (
     "z",
@@ -198,3 +200,42 @@ def read_profile_table(path: str | Path, columns: Sequence[str] = PROFILE_COLUMN
             out[name][line - 2] = value
     sidecar, where = _read_sidecar(sidecar_path(path), require_sidecar)
     return ProfileTable(path=path, columns=out, sidecar=sidecar, sidecar_path=where)
+
+
+def write_profile_table(csv_path: str | Path, csv_text: str, sidecar_text: str) -> tuple[Path, Path]:
+    """Write a profile CSV and its sidecar ``<stem>.json``, each atomically, the sidecar first.
+
+    The sidecar is removed again if the CSV fails, so that a CSV on disk
+    always has its sidecar.
+
+    Parameters
+    ----------
+    csv_path : path-like
+        The CSV; it must not end in ``.json``.
+    csv_text, sidecar_text : str
+        What each file holds.
+
+    Returns
+    -------
+    (Path, Path)
+        The CSV and JSON paths.
+
+    Raises
+    ------
+    ProfileFormatError
+        If `csv_path` ends in ``.json``.
+    """
+    csv_path = Path(csv_path)
+    json_path = sidecar_path(csv_path)
+    if json_path == csv_path:
+        msg = f"{csv_path}: the output must not end in .json"
+        raise ProfileFormatError(msg)
+    with atomic_open(json_path) as handle:
+        handle.write(sidecar_text)
+    try:
+        with atomic_open(csv_path) as handle:
+            handle.write(csv_text)
+    except BaseException:
+        json_path.unlink(missing_ok=True)
+        raise
+    return csv_path, json_path

@@ -426,24 +426,15 @@ class DepthProfile:
         """
         import json
 
-        from drumflow_base.io import atomic_open
+        from drumflow_base.profile_table import write_profile_table
 
         csv_path = Path(csv_path)
-        json_path = csv_path.with_suffix(".json")
-        if json_path == csv_path:
+        if csv_path.suffix == ".json":
             msg = f"{csv_path}: the output must not end in .json"
             raise SettingsError(msg)
         text = self.to_dataframe().to_csv(index=False, float_format="%.10g", lineterminator="\n")
         sidecar = json.dumps(self.sidecar(), indent=2, allow_nan=False) + "\n"
-        with atomic_open(json_path) as handle:
-            handle.write(sidecar)
-        try:
-            with atomic_open(csv_path) as handle:
-                handle.write(text)
-        except BaseException:
-            json_path.unlink(missing_ok=True)
-            raise
-        return csv_path, json_path
+        return write_profile_table(csv_path, text, sidecar)
 
 
 def _json_float(value):

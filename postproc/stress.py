@@ -860,11 +860,10 @@ def write_stress_profile(profile: DepthProfile, stress: StressProfile, csv_path:
     """
     import json
 
-    from drumflow_base.io import atomic_open
+    from drumflow_base.profile_table import write_profile_table
 
     csv_path = Path(csv_path)
-    json_path = csv_path.with_suffix(".json")
-    if json_path == csv_path:
+    if csv_path.suffix == ".json":
         raise SettingsError(f"{csv_path}: the output must not end in .json")
     if not np.array_equal(np.asarray(profile.bin_centers), stress.z):
         raise StressError("the stress rows are not the profile's")
@@ -873,15 +872,7 @@ def write_stress_profile(profile: DepthProfile, stress: StressProfile, csv_path:
     sidecar = profile.sidecar()
     sidecar["stress"] = stress.metadata
     body = json.dumps(sidecar, indent=2, allow_nan=False, default=_json_default) + "\n"
-    with atomic_open(json_path) as handle:
-        handle.write(body)
-    try:
-        with atomic_open(csv_path) as handle:
-            handle.write(text)
-    except BaseException:
-        json_path.unlink(missing_ok=True)
-        raise
-    return csv_path, json_path
+    return write_profile_table(csv_path, text, body)
 
 
 def _json_default(value):

@@ -167,3 +167,16 @@ def test_fuzz_python_dash_m_model_fit_writes_a_record_or_refuses_in_one_line(dat
             assert tuple(json.loads(out.read_text())) == RECORD_KEYS
         else:
             assert_refused(status, stdout, stderr, outputs=(out,), folder=out.parent)
+
+
+def test_the_writer_leaves_a_csv_only_with_its_sidecar(tmp_path):
+    from drumflow_base.profile_table import write_profile_table
+
+    csv, side = write_profile_table(tmp_path / "p.csv", HEADER + "\n" + ROW + "\n", '{"omega": 0.02}\n')
+    assert read_profile_table(csv).sidecar_number("omega") == 0.02 and side == tmp_path / "p.json"
+    (tmp_path / "q.csv").mkdir()  # the CSV cannot be written: the sidecar goes too
+    with pytest.raises(OSError):
+        write_profile_table(tmp_path / "q.csv", "z\n", "{}\n")
+    assert not (tmp_path / "q.json").exists()
+    with pytest.raises(ProfileFormatError, match=r"must not end in \.json"):
+        write_profile_table(tmp_path / "p.json", "", "")
