@@ -24,6 +24,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 from scipy.optimize import least_squares
 
+from dem_cases.regimes import FROUDE_CASCADING, FROUDE_CATARACTING
 from drumflow.campaign.errors import CampaignError
 from drumflow.campaign.statistics import (
     Estimate,
@@ -76,11 +77,11 @@ class Settings:
     """Summed Delta AIC (in units of the better fit's reduced chi^2) that prefers one form."""
     creep_nonlocal_delta_chi2: float = 4.0
     """Summed creep chi^2 difference, local mu(I) minus non-local fluidity, that tells them apart."""
-    froude_rolling_max: float = 0.03
+    froude_rolling_max: float = FROUDE_CASCADING
     """Omega^2 H up to which the surface stays flat at the centre: measured here, it turns S-shaped from 0.03
-    (docs/stability.md, H = 10 d; Mellmann 2001 puts the end of rolling near 1e-2)."""
-    froude_cascading_max: float = 0.5
-    """Omega^2 H from which grains fly across the drum (measured, docs/stability.md): cataracting."""
+    (dem_cases.regimes, docs/stability.md, H = 10 d; Mellmann 2001 puts the end of rolling near 1e-2)."""
+    froude_cascading_max: float = FROUDE_CATARACTING
+    """Omega^2 H from which grains fly across the drum (dem_cases.regimes, measured): cataracting."""
     H_over_R_min: float = 3.0
     """H >> R, as Eq. 17 assumes."""
     R_over_lambda_min: float = 1.0
