@@ -12,7 +12,7 @@ functions, and so can a notebook.
 from drumflow.campaign.cases import Case, apply_overrides, case_scene, expand_campaign, scene_file
 from drumflow.campaign.cost import cost_table
 from drumflow.campaign.errors import CampaignError
-from drumflow.campaign.fits import fit_across_cases, load_case_fits
+from drumflow.campaign.fits import fit_across_cases
 from drumflow.campaign.verdicts import CLAIMS, judge_claims
 
 __all__ = [
@@ -25,6 +25,5 @@ __all__ = [
     "expand_campaign",
     "fit_across_cases",
     "judge_claims",
-    "load_case_fits",
     "scene_file",
 ]

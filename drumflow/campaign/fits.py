@@ -1,8 +1,5 @@
 r"""A campaign's fits: Eq. 11 to each case, and the fits that span its cases.
 
-- :func:`load_case_fits` reads each case's fit record, the one that
-  :func:`model.fit_profile_file` writes for ``python -m model fit`` and the
-  workflow alike;
 - :func:`fit_across_cases` fits gamma0 and lambda shared by every case,
   theta against Omega (Eq. 14) in each series of cases that differ in Omega
   alone, and compares the fitted flowing-layer thickness R with Eq. 17,
@@ -13,10 +10,7 @@ sqrt(g/d), velocities in sqrt(g d); angles are in degrees where the name ends
 in ``_deg`` and in radians otherwise.
 """
 
-import json
 import math
-from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import numpy as np
 
@@ -25,38 +19,10 @@ from drumflow_base.profile_table import read_profile_table
 from model import ModelError, fit_flow_angle, fit_profiles_jointly, flowing_layer_thickness, select_fit_rows
 from model.fitting import MIN_POINTS
 
-__all__ = ["fit_across_cases", "load_case_fits"]
+__all__ = ["fit_across_cases"]
 
 
 # --- the campaign ---------------------------------------------------------------------------
-
-
-def load_case_fits(fit_paths: Sequence[str | Path], cases: Sequence[Mapping]) -> list[dict]:
-    """The per-case fit records (:func:`model.fit_profile_file`), each with what the case table says of its case.
-
-    Parameters
-    ----------
-    fit_paths : sequence of path-like
-        One fit record (JSON) per case.
-    cases : sequence of mapping
-        In the same order, each case's ``case`` (its name) and, optionally,
-        ``restitution`` and ``series`` (:attr:`drumflow.campaign.Case.series`),
-        which the campaign's verdicts use.
-
-    Raises
-    ------
-    CampaignError
-        If a record cannot be read.
-    """
-    records = []
-    for case, path in zip(cases, fit_paths, strict=True):
-        try:
-            record = json.loads(Path(path).read_text())
-        except (OSError, ValueError) as exc:
-            raise CampaignError(f"{path}: cannot read the fit record of case {case['case']!r} ({exc})") from None
-        record.update({"case": case["case"], "restitution": case.get("restitution"), "series": case.get("series")})
-        records.append(record)
-    return records
 
 
 def _shared_fit(records: list[dict], form: str) -> dict:
@@ -160,8 +126,8 @@ def fit_across_cases(records: list[dict], *, form: str = "asymptotic") -> dict:
     Parameters
     ----------
     records : list of dict
-        Per-case fit records with their case's name, restitution and series
-        (:func:`load_case_fits`).
+        Per-case fit records (:func:`model.fit_profile_file`), each with its
+        case's ``case`` name and, optionally, ``restitution`` and ``series``.
     form : {"asymptotic", "full"}
         The profile form of the shared fit.
 

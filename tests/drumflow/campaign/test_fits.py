@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 from numpy.testing import assert_allclose
 
-from drumflow.campaign.fits import fit_across_cases, load_case_fits
+from drumflow.campaign.fits import fit_across_cases
 from model import fit_profile_file, flowing_layer_thickness, velocity_profile
 
 GAMMA0, LAM, H = 0.5, 2.0, 20.0
@@ -32,15 +32,12 @@ def _write_case(folder, omega, phi_M=PHI_M, p=P):
 
 
 def test_the_campaign_fit_recovers_gamma0_lambda_eq14_and_eq17(tmp_path):
-    paths, cases = [], []
+    records = []
     for omega in OMEGAS:
         name = f"c_omega{omega:g}"
         csv, _ = _write_case(tmp_path / name, omega)
-        path = tmp_path / f"{name}.json"
-        path.write_text(json.dumps(fit_profile_file(csv, omega=omega, wall_margin=1.0)))
-        paths.append(path)
-        cases.append({"case": name})
-    result = fit_across_cases(load_case_fits(paths, cases))
+        records.append({**fit_profile_file(csv, omega=omega, wall_margin=1.0), "case": name})
+    result = fit_across_cases(records)
     shared = result["shared"]
     assert shared["status"] == "fitted", shared["reason"]
     assert_allclose([shared["gamma0"], shared["lam"]], [GAMMA0, LAM], rtol=1e-3)
@@ -56,16 +53,13 @@ def test_the_campaign_fit_recovers_gamma0_lambda_eq14_and_eq17(tmp_path):
 def test_eq14_is_fitted_to_each_series_apart(tmp_path):
     """Four rates of one material and three of another: each series gets its own line."""
     phi_other, p_other = math.radians(25.0), 9.0
-    paths, cases = [], []
+    records = []
     for series, omegas, phi_M, p in (("soft", OMEGAS, phi_other, p_other), ("main", (*OMEGAS, 0.04), PHI_M, P)):
         for omega in omegas:
             name = f"{series}_omega{omega:g}"
             csv, _ = _write_case(tmp_path / name, omega, phi_M, p)
-            path = tmp_path / f"{name}.json"
-            path.write_text(json.dumps(fit_profile_file(csv, omega=omega, wall_margin=1.0)))
-            paths.append(path)
-            cases.append({"case": name, "series": series})
-    result = fit_across_cases(load_case_fits(paths, cases))
+            records.append({**fit_profile_file(csv, omega=omega, wall_margin=1.0), "case": name, "series": series})
+    result = fit_across_cases(records)
     angle = result["flow_angle"]
     assert angle["series"] == "main"
     assert_allclose([angle["phi_M"], angle["p"]], [PHI_M, P], rtol=1e-6)
@@ -76,9 +70,7 @@ def test_eq14_is_fitted_to_each_series_apart(tmp_path):
 
 def test_a_campaign_too_small_for_eq14_says_why_instead_of_failing(tmp_path):
     csv, _ = _write_case(tmp_path / "one", 0.02)
-    path = tmp_path / "one.json"
-    path.write_text(json.dumps(fit_profile_file(csv, omega=0.02)))
-    result = fit_across_cases(load_case_fits([path], [{"case": "one"}]))
+    result = fit_across_cases([{**fit_profile_file(csv, omega=0.02), "case": "one"}])
     assert result["flow_angle"]["status"] == "failed"
     assert "at least 3 points" in result["flow_angle"]["reason"]
     assert result["thickness_scaling"]["status"] == "failed"
