@@ -16,7 +16,8 @@ A run folder holds:
     The resolved scene and the derived SI values (see :func:`derive`).
 
 Only the physics a scene asks for is written: no rolling-friction model
-unless ``friction.rolling`` is set, no end-wall fixes for periodic end
+unless ``friction.rolling`` is set, no characteristic velocity unless
+``grains.contact_model`` is hooke, no end-wall fixes for periodic end
 walls, and dumps hold only the columns the post-processing reads.
 
 With ``output.contacts`` the run also dumps its contact lists over the
@@ -191,6 +192,12 @@ def _materials(scene: Scene) -> list[str]:
         "fix m_friction all property/global coefficientFriction peratomtypepair 3 "
         + " ".join(_fmt(v) for row in mu for v in row),
     ]
+    if g.contact_model == "hooke":
+        # Hooke's spring is Hertz's stiffness at this speed: the contact time,
+        # and so the time step bounds, are those of Hertz at the impact speed.
+        lines.append(
+            f"fix m_velocity all property/global characteristicVelocity scalar {_fmt(scene.impact_speed_si)}"
+        )
     if f.rolling is not None:
         rolling = [[f.rolling if (i == 0 or j == 0) else 0.0 for j in range(3)] for i in range(3)]
         lines.append(
@@ -201,7 +208,7 @@ def _materials(scene: Scene) -> list[str]:
 
 
 def _contact_model(scene: Scene) -> str:
-    model = "model hertz tangential history"
+    model = f"model {scene.grains.contact_model or 'hertz'} tangential history"
     if scene.friction.rolling is not None:
         model += " rolling_friction cdt"
     return model

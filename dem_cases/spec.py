@@ -5,7 +5,8 @@ A scene file is YAML with five groups and a seed::
     drum:      radius, thickness (grain diameters), fill_fraction,
                omega (sqrt(g/d)), end_walls (rotating | frictionless | periodic)
     grains:    diameter_m, density_kg_m3, youngs_modulus_pa,
-               poisson_ratio, restitution
+               poisson_ratio, restitution, contact_model (optional:
+               hertz, the default, or hooke)
     friction:  particle_particle, particle_drum, particle_end_wall, rolling
     numerics:  timestep_fraction (of the Rayleigh time), dump_interval,
                packing_fraction (optional)
@@ -51,7 +52,7 @@ Friction = Annotated[float, Field(ge=0)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True, frozen=True)
+    model_config = ConfigDict(extra="forbid", strict=True, frozen=True, allow_inf_nan=False)
 
 
 class Duration(_Strict):
@@ -92,6 +93,11 @@ class Grains(_Strict):
     youngs_modulus_pa: PositiveFloat
     poisson_ratio: float = Field(ge=0, lt=0.5)
     restitution: float = Field(gt=0, le=1)
+    contact_model: Literal["hertz", "hooke"] | None = Field(
+        default=None,
+        description="normal contact law: hertz (the default) or hooke, a linear spring as stiff as Hertz's"
+        " at the impact speed, so the time step bounds hold unchanged",
+    )
 
 
 class FrictionCoefficients(_Strict):
@@ -264,13 +270,15 @@ class Scene(_Strict):
     def to_dict(self) -> dict[str, Any]:
         """The resolved scene as plain data, with defaults filled in.
 
-        The optional ``output`` group is left out when the scene does not
-        give it, so that scenes written before it existed keep their
-        ``scene.json`` byte for byte.
+        The optional ``output`` group and ``grains.contact_model`` are left
+        out when the scene does not give them, so that scenes written before
+        they existed keep their ``scene.json`` byte for byte.
         """
         data = self.model_dump(mode="json")
         if self.output is None:
             data.pop("output")
+        if self.grains.contact_model is None:
+            data["grains"].pop("contact_model")
         return data
 
 

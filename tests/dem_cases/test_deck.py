@@ -32,10 +32,12 @@ def variant(smoke_data: dict, name: str) -> dict:
         del smoke_data["friction"]["particle_end_wall"]
     elif name == "rolling":
         smoke_data["friction"]["rolling"] = 0.05
+    elif name == "hooke":
+        smoke_data["grains"]["contact_model"] = "hooke"
     return smoke_data
 
 
-VARIANTS = ["rotating", "frictionless", "periodic", "rolling"]
+VARIANTS = ["rotating", "frictionless", "periodic", "rolling", "hooke"]
 
 
 @pytest.fixture(params=VARIANTS)
@@ -120,13 +122,17 @@ def deck_text(rundir: Path) -> str:
 def test_only_requested_physics(rendered):
     name, rundir = rendered
     text = deck_text(rundir)
+    meshes = ("rotating", "rolling", "hooke")
     assert ("rolling_friction" in text) == (name == "rolling")
     assert ("coefficientRollingFriction" in text) == (name == "rolling")
+    assert ("model hooke" in text) == (name == "hooke")
+    assert ("model hertz" in text) == (name != "hooke")
+    assert ("characteristicVelocity" in text) == (name == "hooke")
     assert ("end_lo" in text) == (name != "periodic")
-    assert ("mesh/surface" in text) == (name in ("rotating", "rolling"))
-    assert ("surface_ang_vel" in text) == (name in ("rotating", "rolling"))
+    assert ("mesh/surface" in text) == (name in meshes)
+    assert ("surface_ang_vel" in text) == (name in meshes)
     assert ("boundary f f p" in text) == (name == "periodic")
-    assert (rundir / "meshes").exists() == (name in ("rotating", "rolling"))
+    assert (rundir / "meshes").exists() == (name in meshes)
 
 
 def test_dumps_hold_only_the_columns_postproc_reads(rendered):
@@ -139,7 +145,8 @@ def test_dumps_hold_only_the_columns_postproc_reads(rendered):
 def test_scene_json_holds_resolved_scene_and_derived_values(rendered, smoke_data):
     name, rundir = rendered
     data = json.loads((rundir / "scene.json").read_text())
-    assert data["scene"]["drum"]["end_walls"] == ("rotating" if name == "rolling" else name)
+    assert data["scene"]["drum"]["end_walls"] == ("rotating" if name in ("rolling", "hooke") else name)
+    assert data["scene"]["grains"].get("contact_model") == ("hooke" if name == "hooke" else None)
     derived = data["derived"]
     for key in ("rayleigh_time_si", "hertz_time_si", "particle_count", "steps", "liggghts_version",
                 "timestep_si", "dump_every_steps", "omega_si", "drum_radius_si"):

@@ -92,6 +92,26 @@ def test_time_step_above_hertz_bound_is_refused(smoke_data):
         parse_scene(smoke_data)
 
 
+@pytest.mark.parametrize(("group", "field", "value"), [
+    ("grains", "youngs_modulus_pa", math.inf),   # made the Hertz time 0 and the bound divide by it
+    ("drum", "omega", math.nan),
+    ("friction", "particle_particle", math.inf),
+])
+def test_a_value_that_is_not_finite_is_refused(smoke_data, group, field, value):
+    smoke_data[group][field] = value
+    with pytest.raises(SceneError, match=rf"{group}\.{field}=(inf|nan): input should be a finite number"):
+        parse_scene(smoke_data)
+
+
+def test_hooke_is_asked_for_and_left_out_of_scene_json_when_not(smoke_data):
+    assert "contact_model" not in parse_scene(smoke_data).to_dict()["grains"]
+    smoke_data["grains"]["contact_model"] = "hooke"
+    assert parse_scene(smoke_data).to_dict()["grains"]["contact_model"] == "hooke"
+    smoke_data["grains"]["contact_model"] = "hooker"
+    with pytest.raises(SceneError, match="grains.contact_model='hooker'"):
+        parse_scene(smoke_data)
+
+
 def test_periodic_end_walls_take_no_end_wall_friction(smoke_data):
     smoke_data["drum"]["end_walls"] = "periodic"
     with pytest.raises(SceneError, match="friction.particle_end_wall=0.3 has no wall"):
