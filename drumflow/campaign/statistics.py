@@ -31,6 +31,7 @@ __all__ = [
     "birge_scale",
     "chi2_pvalue",
     "decide_factor",
+    "verdict_from_bounds",
     "verdict_from_interval",
     "weighted_line",
     "weighted_mean",
@@ -106,10 +107,25 @@ def verdict_from_interval(estimate: Estimate, prediction: float, tolerance: floa
     >>> verdict_from_interval(Estimate(1.08, 0.05), 1.0, 0.1)
     'inconclusive'
     """
+    return verdict_from_bounds(*estimate.interval, prediction, tolerance)
+
+
+def verdict_from_bounds(lo: float, hi: float, prediction: float, tolerance: float) -> str:
+    """The rule of :func:`verdict_from_interval` for a 95% interval [`lo`, `hi`] given by its bounds.
+
+    For intervals that are not the normal one of an :class:`Estimate`, such
+    as Student's t interval of a mean over a few seeds.
+
+    Examples
+    --------
+    >>> verdict_from_bounds(0.97, 1.04, 1.0, 0.05)
+    'holds'
+    >>> verdict_from_bounds(0.90, 1.02, 1.0, 0.05)
+    'inconclusive'
+    """
     if not (tolerance > 0.0 and math.isfinite(tolerance)):
         msg = f"tolerance={tolerance!r} must be a finite number > 0"
         raise ValueError(msg)
-    lo, hi = estimate.interval
     lo, hi = lo - prediction, hi - prediction
     if -tolerance <= lo and hi <= tolerance:
         return "holds"
