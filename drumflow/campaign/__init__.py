@@ -3,7 +3,8 @@
 - :mod:`drumflow.campaign.cases`: the case table from a workflow config;
 - :mod:`drumflow.campaign.fits`: Eq. 11 per case, the shared fit, Eq. 14 and Eq. 17;
 - :mod:`drumflow.campaign.verdicts`: the judgement on each of the model's claims;
-- :mod:`drumflow.campaign.cost`: CPU seconds per rule.
+- :mod:`drumflow.campaign.cost`: CPU seconds per rule;
+- :mod:`drumflow.campaign.rivals`: Bonamy-Mills ranked against local mu(I) and non-local fluidity.
 
 Nothing here imports Snakemake: the workflow's glue scripts call these
 functions, and so can a notebook.
