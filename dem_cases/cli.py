@@ -9,6 +9,12 @@ check SCENE.yaml
     Bonamy-Mills model will not describe it (:mod:`dem_cases.regimes`).
 render SCENE.yaml -o RUNDIR
     Write the LIGGGHTS decks, meshes and ``scene.json`` into RUNDIR.
+advise SCENE.yaml --tolerance T [--quantities gamma0,theta,decay_length] [--table CSV] [--strict]
+    The cheapest settings whose measured shifts (``benchmarks/results/tradeoff.csv``)
+    stay within the tolerance for the quantities named, and the speed-up
+    against the scene as given (:mod:`dem_cases.advisor`). It says where
+    the scene lies outside what was measured; with ``--strict`` it refuses
+    such a scene.
 run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR]
     Run (or resume) the case and write ``diagnostics.json``; with
     ``--workdir``, copy the rendered case to DIR and run it there.
@@ -21,6 +27,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from dem_cases.advisor import DEFAULT_QUANTITIES, TABLE, AdviceError, advise
 from dem_cases.deck import DUMP_PATTERN, render_deck, stage_run_folder
 from dem_cases.regimes import estimate_cost, predict_regime
 from dem_cases.runner import run_case, run_lock
@@ -52,6 +59,16 @@ def build_parser() -> ArgumentParser:
                         help="run folder to write")
     render.add_argument("--dump-format", choices=sorted(DUMP_PATTERN), default="text",
                         help="text dumps (MDAnalysis) or binary ones (fast numpy path); default text")
+
+    advise_ = commands.add_parser("advise", help="the cheapest settings within a tolerance, from the measured table")
+    advise_.add_argument("scene", type=Path, help="scene YAML file")
+    advise_.add_argument("--tolerance", type=float, required=True,
+                         help="largest relative shift allowed on each quantity (0.05: 5%%)")
+    advise_.add_argument("--quantities", default=",".join(DEFAULT_QUANTITIES),
+                         help="comma-separated: gamma0, lam, theta, decay_length (default %(default)s)")
+    advise_.add_argument("--table", type=Path, default=TABLE, help="the tradeoff table (default: the measured one)")
+    advise_.add_argument("--strict", action="store_true",
+                         help="refuse a scene that differs from the drum the table was measured on")
 
     run = commands.add_parser("run", help="run or resume a rendered case in LIGGGHTS")
     run.add_argument("rundir", type=Path, help="run folder made by 'render'")
@@ -124,6 +141,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "check":
         check_scene(args.scene)
+    elif args.command == "advise":
+        scene = load_scene(args.scene)
+        quantities = [q.strip() for q in args.quantities.split(",") if q.strip()]
+        advice = advise(scene, args.tolerance, quantities, table=args.table)
+        if args.strict and advice.extrapolated:
+            raise AdviceError(f"{args.scene}: outside what the table measured ({advice.differences[0]});"
+                              " drop --strict to be advised anyway")
+        print("\n".join([f"{args.scene}: advice from {args.table}", *advice.lines()]))
+        print(json.dumps(advice.to_dict(), indent=2))
     elif args.command == "render":
         scene = load_scene(args.scene)
         path = render_deck(scene, args.output, dump_format=args.dump_format)

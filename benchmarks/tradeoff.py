@@ -1,0 +1,425 @@
+"""Speed against accuracy, knob by knob: benchmarks/results/tradeoff.csv, its Pareto figure and docs/tradeoff.md's numbers.
+
+Reads three finished campaigns:
+
+* ``benchmarks/tradeoff.yaml`` (``TRADEOFF_DIR``): the default drum at
+  Omega = 0.02 sqrt(g/d) with six seeds, and each DEM knob moved away from
+  it alone with five seeds (three or two for the costly ones);
+* ``benchmarks/tradeoff_ranks.yaml`` (``--ranks``): the reference on two
+  MPI ranks;
+* ``config/decide.yaml`` (``--decide``): its five seeds of the same drum,
+  averaged for 8 s, which this script cuts into windows of 0.5-8 s for the
+  averaging-time knob.
+
+It coarse-grains again what is an analysis choice (the kernel and its width,
+on the six reference runs; the averaging windows, on the five decide runs)
+and fits every profile with the workflow's own fit (``model.fit_profile_file``).
+
+Per setting, each of gamma0, lambda, theta and the creep decay length is a
+mean over seeds, with the error of that mean from the seeds' scatter. Its
+shift from the reference (``shift_*``, in standard errors) and the 95%
+interval of the relative shift come from ``drumflow.campaign.tradeoff``:
+the reference's seeds are never among a setting's; Welch's interval with
+five or more seeds a side, the scatter pooled over every setting with
+fewer; seed-by-seed (paired) for analysis choices made on the same runs.
+``detect_*`` is the smallest relative shift each comparison finds with 80%
+power.
+
+The cost ``cpu_s`` is per run: LIGGGHTS' core-seconds plus the
+coarse-graining's, from Snakemake's benchmark files (``cpu_time``, scaled to
+the job's whole wall time: Snakemake samples the process tree every 30 s
+after a job's first 30 s, so the last stretch of a job is missed). For the
+averaging windows it is the run's cost apportioned by the steps a run that
+stopped at the window's end would take; for the kernels, the reference's
+DEM plus this script's own coarse-graining time; for real steel it is
+extrapolated from the measured cost, as steps grow as E^(1/2).
+
+Usage::
+
+    .venv/bin/python benchmarks/tradeoff.py /work/tradeoff-run --ranks /work/tradeoff-ranks-run \\
+        --decide /work/decide-run
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from drumflow.campaign.statistics import verdict_from_bounds
+from drumflow.campaign.tradeoff import compare_to_reference, error_law, pooled_scatter
+
+QUANTITIES = {"gamma0": "gamma0", "lam": "lam", "theta_deg": "theta", "decay_length": "decay"}
+"""Each fitted quantity and the short name of its shift columns."""
+ERROR_COLUMNS = {"gamma0": "gamma0_err", "lam": "lam_err", "theta_deg": "theta_err_deg",
+                 "decay_length": "decay_length_err"}
+
+KNOB_OF_LABEL = {
+    "reference": ("reference", None),
+    "size": ("drum_radius", "drum.radius"),
+    "bigdrum": ("drum_radius", "drum.radius"),
+    "soft": ("youngs_modulus_pa", "grains.youngs_modulus_pa"),
+    "stiff": ("youngs_modulus_pa", "grains.youngs_modulus_pa"),
+    "stiffer": ("youngs_modulus_pa", "grains.youngs_modulus_pa"),
+    "restitution": ("restitution", "grains.restitution"),
+    "smooth": ("end_walls", "drum.end_walls"),
+    "periodic": ("end_walls", "drum.end_walls"),
+    "rolling": ("rolling_friction", "friction.rolling"),
+    "hooke": ("contact_model", "grains.contact_model"),
+    "timestep": ("timestep_fraction", "numerics.timestep_fraction"),
+}
+"""The tradeoff campaign's group labels: which knob each moves, and the scene field that holds its value."""
+
+REFERENCE_SETTINGS = {
+    "drum_radius": 20.0, "youngs_modulus_pa": 5.0e6, "restitution": 0.6, "end_walls": "rotating",
+    "rolling_friction": "off", "contact_model": "hertz", "timestep_fraction": 0.06, "mpi_ranks": 1,
+    "kernel": "heaviside 0.5", "average_seconds": 2.6,
+}
+"""The reference's value of every knob (the default scene at Omega = 0.02)."""
+
+KERNELS = {"heaviside 0.25": {"kernel_width": 0.25}, "heaviside 1": {"kernel_width": 1.0},
+           "gaussian 0.5": {"kernel": "gaussian"}}
+"""The coarse-graining kernels tried on the reference runs (name: settings changed)."""
+
+WINDOWS_S = (0.5, 1.0, 2.0, 4.0, 8.0)
+"""Averaging windows cut from the decide runs' 8 s (seconds)."""
+
+DECIDE_SEEDS = ("decide_h20_omega0.02_seed1", "decide_h20_omega0.02_seed2", "decide_seeds_omega0.02_seed3",
+                "decide_seeds_omega0.02_seed4", "decide_seeds_omega0.02_seed5")
+"""The decide campaign's five runs of the reference drum (H = 20 d, Omega = 0.02, e = 0.6)."""
+
+STEEL_PA = 2.0e11
+"""Real steel's Young's modulus, whose cost is extrapolated."""
+
+COLUMNS = ["knob", "value", "n_seeds", "cpu_s", "cpu_ratio",
+           "gamma0", "gamma0_err", "lam", "lam_err", "theta_deg", "theta_err_deg",
+           "decay_length", "decay_length_err",
+           "shift_gamma0", "shift_lam", "shift_theta", "shift_decay",
+           *[f"{kind}_{short}" for short in QUANTITIES.values() for kind in ("rel", "rel_lo", "rel_hi", "detect")],
+           "scatter_gamma0", "claimed_gamma0_err", "noise_floor", "basis", "reference", "note"]
+"""The columns of tradeoff.csv: the issue's, then the relative shifts with their 95% bounds and detectable
+shifts, the single-run scatter and the fit's own claimed error of gamma0, the noise floor, and provenance."""
+
+
+def _benchmark_cpu(path: Path) -> float:
+    """A Snakemake benchmark file's cpu_time, scaled from its last sample to the job's whole wall time."""
+    with path.open() as handle:
+        row = next(csv.DictReader(handle, delimiter="\t"))
+    wall, cpu = float(row["s"]), float(row["cpu_time"])
+    last_sample = wall if wall <= 30.0 else 30.0 * math.floor(wall / 30.0)
+    return cpu * wall / max(last_sample, 1.0)
+
+
+def _quantities(record: dict) -> dict:
+    """gamma0, lambda, theta and the decay length of one fit record (NaN where the fit gave none)."""
+    fit = record.get("fit") or {}
+    creep = ((fit.get("regimes") or {}).get("exponential")) or {}
+    nan = math.nan
+    fitted = record.get("status") == "fitted"
+    return {
+        "gamma0": fit.get("gamma0", nan) if fitted else nan,
+        "gamma0_claimed_err": fit.get("gamma0_err", nan) if fitted else nan,
+        "lam": fit.get("lam", nan) if fitted else nan,
+        "theta_deg": record.get("theta_deg", nan),
+        "decay_length": creep.get("decay_length", nan) if fitted else nan,
+        "noise_floor": record.get("noise_floor", nan),
+    }
+
+
+def _scene(workdir: Path, case: str) -> dict:
+    return json.loads((workdir / "results" / "render_deck" / case / "scene.json").read_text())
+
+
+def _field(scene: dict, dotted: str):
+    value = scene["scene"]
+    for part in dotted.split("."):
+        value = value.get(part) if isinstance(value, dict) else None
+    return value
+
+
+def collect_campaign(workdir: Path, knob_of_case) -> list[dict]:
+    """One row per run of a finished campaign: its knob, value, seed, cost and fitted quantities."""
+    rows = []
+    for fit_path in sorted((workdir / "results" / "fit_profile").glob("*/fit.json")):
+        case = fit_path.parent.name
+        knob, value = knob_of_case(case, _scene(workdir, case))
+        bench = workdir / "results" / "benchmarks"
+        cpu = _benchmark_cpu(bench / "run_liggghts" / f"{case}.tsv")
+        cpu += _benchmark_cpu(bench / "coarse_grain_profiles" / f"{case}.tsv")
+        rows.append({"case": case, "knob": knob, "value": value, "seed": _scene(workdir, case)["scene"]["seed"],
+                     "cpu_s": cpu, **_quantities(json.loads(fit_path.read_text()))})
+    return rows
+
+
+def tradeoff_knob(case: str, scene: dict) -> tuple[str, object]:
+    """The knob and value of a tradeoff-campaign case, from its group label."""
+    label = case.split("_")[1]
+    knob, field = KNOB_OF_LABEL[label]
+    if field is None:
+        return "reference", "reference"
+    value = _field(scene, field)
+    if knob == "rolling_friction":
+        value = f"{value:g}"
+    return knob, value
+
+
+def _coarse_grain_and_fit(rundir: Path, settings: dict, omega: float) -> tuple[dict, float]:
+    """Coarse-grain one run's dumps with `settings` and fit it; return the quantities and the CPU seconds taken."""
+    from model import fit_profile_file
+    from postproc.geometry import DrumGeometry
+    from postproc.profiles import ProfileSettings, coarse_grain_dumps
+
+    start = time.process_time()
+    geometry = DrumGeometry.from_scene(rundir.parent.parent / "render_deck" / rundir.name / "scene.json")
+    profile = coarse_grain_dumps([rundir / "dumps"], geometry, ProfileSettings(**settings))
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "profiles.csv"
+        profile.write(path)
+        record = fit_profile_file(path, omega=omega, form="asymptotic", wall_margin=1.5)
+    return _quantities(record), time.process_time() - start
+
+
+BASE_SETTINGS = {"strip_half_width": 3.0, "kernel": "heaviside", "kernel_width": 0.5, "z_top": 0.0}
+"""The tradeoff campaign's coarse_grain block (benchmarks/tradeoff.yaml)."""
+
+
+def kernel_rows(workdir: Path, reference_rows: list[dict]) -> list[dict]:
+    """The reference runs coarse-grained with each kernel of :data:`KERNELS`."""
+    rows = []
+    for name, change in KERNELS.items():
+        for ref in reference_rows:
+            rundir = workdir / "results" / "run_liggghts" / ref["case"]
+            quantities, cpu = _coarse_grain_and_fit(rundir, {**BASE_SETTINGS, **change}, omega=0.02)
+            dem = _benchmark_cpu(workdir / "results" / "benchmarks" / "run_liggghts" / f"{ref['case']}.tsv")
+            rows.append({"case": ref["case"], "knob": "kernel", "value": name, "seed": ref["seed"],
+                         "cpu_s": dem + cpu, **quantities})
+            print(f"kernel {name}: {ref['case']} gamma0 {quantities['gamma0']:.4f}", flush=True)
+    return rows
+
+
+def window_rows(decide: Path) -> list[dict]:
+    """The decide runs' first 0.5-8 s of averaging, each coarse-grained and fitted."""
+    rows = []
+    for case in DECIDE_SEEDS:
+        rundir = decide / "results" / "run_liggghts" / case
+        scene = _scene(decide, case)
+        derived = scene["derived"]
+        steps = derived["steps"]
+        dumps = sorted(int(p.name.split(".")[1]) for p in (rundir / "dumps").glob("drum.*.bin"))
+        average_start = steps["fill"] + steps["transient"]
+        first = next(i for i, step in enumerate(dumps) if step >= average_start)
+        dump_s = derived["dump_every_steps"] * derived["timestep_si"]
+        run_cpu = _benchmark_cpu(decide / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv")
+        for seconds in WINDOWS_S:
+            frames = round(seconds / dump_s)
+            settings = {**BASE_SETTINGS, "start_frame": first, "stop_frame": min(first + frames, len(dumps))}
+            quantities, cpu = _coarse_grain_and_fit(rundir, settings, omega=0.02)
+            window_steps = round(seconds / derived["timestep_si"])
+            share = (average_start + window_steps) / steps["total"]
+            rows.append({"case": case, "knob": "average_seconds", "value": seconds, "seed": scene["scene"]["seed"],
+                         "cpu_s": run_cpu * min(share, 1.0) + cpu, **quantities})
+            print(f"window {seconds:g} s: {case} gamma0 {quantities['gamma0']:.4f}", flush=True)
+    return rows
+
+
+def _group(rows: list[dict], knob: str, value) -> list[dict]:
+    return sorted((r for r in rows if r["knob"] == knob and r["value"] == value), key=lambda r: r["case"])
+
+
+def summarise(rows: list[dict], reference: list[dict], *, paired: bool, reference_name: str,
+              pooled: dict, note: str = "") -> dict:
+    """One row of tradeoff.csv: a setting's means over seeds and their shifts from the reference."""
+    out = {"knob": rows[0]["knob"], "value": rows[0]["value"], "n_seeds": len(rows),
+           "cpu_s": float(np.median([r["cpu_s"] for r in rows])), "reference": reference_name, "note": note}
+    bases = set()
+    for quantity, short in QUANTITIES.items():
+        values = np.array([r[quantity] for r in rows], dtype=float)
+        ref = np.array([r[quantity] for r in reference], dtype=float)
+        finite = values[np.isfinite(values)]
+        out[quantity] = float(finite.mean()) if finite.size else math.nan
+        out[ERROR_COLUMNS[quantity]] = float(finite.std(ddof=1) / math.sqrt(finite.size)) if finite.size > 1 \
+            else math.nan
+        if quantity == "gamma0":
+            out["scatter_gamma0"] = float(finite.std(ddof=1)) if finite.size > 1 else math.nan
+            claimed = [r["gamma0_claimed_err"] for r in rows]
+            out["claimed_gamma0_err"] = float(np.nanmean(claimed)) if np.isfinite(claimed).any() else math.nan
+        if rows is reference:
+            for kind in ("shift", "rel", "rel_lo", "rel_hi", "detect"):
+                out[f"{kind}_{short}"] = math.nan
+            continue
+        try:
+            shift = compare_to_reference(values, ref, pooled=pooled.get(quantity), paired=paired)
+        except ValueError as exc:
+            out[f"shift_{short}"] = math.nan
+            for kind in ("rel", "rel_lo", "rel_hi", "detect"):
+                out[f"{kind}_{short}"] = math.nan
+            out["note"] = (out["note"] + f"; {short}: {exc}").strip("; ")
+            continue
+        bases.add(shift.basis)
+        lo, hi = shift.relative_interval
+        out.update({f"shift_{short}": shift.shift, f"rel_{short}": shift.relative, f"rel_lo_{short}": lo,
+                    f"rel_hi_{short}": hi, f"detect_{short}": shift.detectable})
+    out["noise_floor"] = float(np.nanmedian([r["noise_floor"] for r in rows]))
+    out["basis"] = "/".join(sorted(bases)) if bases else "reference"
+    return out
+
+
+def build_table(runs: list[dict], kernels: list[dict], windows: list[dict]) -> list[dict]:
+    """Every setting of every knob, each against its reference, in knob order."""
+    reference = _group(runs, "reference", "reference")
+    settings = sorted({(r["knob"], str(r["value"])) for r in runs if r["knob"] != "reference"})
+    groups = [reference] + [_group(runs, k, next(r["value"] for r in runs if r["knob"] == k and str(r["value"]) == v))
+                            for k, v in settings]
+    pooled = {q: pooled_scatter([np.array([r[q] for r in g], dtype=float) for g in groups]) for q in QUANTITIES}
+    table = [summarise(reference, reference, paired=False, reference_name="itself: 6 seeds", pooled=pooled,
+                       note="the default scene at Omega = 0.02")]
+    for group in groups[1:]:
+        table.append(summarise(group, reference, paired=False, reference_name="reference", pooled=pooled))
+    # Analysis choices on the reference runs themselves: seed by seed.
+    for name in KERNELS:
+        group = _group(kernels, "kernel", name)
+        if group:
+            table.append(summarise(group, reference, paired=True, reference_name="reference (same runs)",
+                                   pooled=pooled))
+    full = _group(windows, "average_seconds", WINDOWS_S[-1])
+    for seconds in WINDOWS_S:
+        group = _group(windows, "average_seconds", seconds)
+        if group:
+            table.append(summarise(group, full, paired=True, reference_name="decide runs' 8 s (same runs)",
+                                   pooled=pooled, note="the decide runs (2.5 s transient)"))
+    return table
+
+
+def steel_row(table: list[dict]) -> dict:
+    """Real steel's cost, extrapolated from the stiffest measured grains (steps grow as E^(1/2))."""
+    stiff = max((r for r in table if r["knob"] == "youngs_modulus_pa"), key=lambda r: float(r["value"]))
+    row = {c: math.nan for c in COLUMNS}
+    row.update({"knob": "youngs_modulus_pa", "value": STEEL_PA, "n_seeds": 0,
+                "cpu_s": stiff["cpu_s"] * math.sqrt(STEEL_PA / float(stiff["value"])), "basis": "extrapolated",
+                "reference": "reference",
+                "note": f"cost extrapolated from E = {float(stiff['value']):.0e} Pa as E^(1/2); not run"})
+    return row
+
+
+def write_table(table: list[dict], path: Path) -> None:
+    reference_cost = table[0]["cpu_s"]
+    with path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=COLUMNS, extrasaction="ignore")
+        writer.writeheader()
+        for row in table:
+            row = {**row, "cpu_ratio": row["cpu_s"] / reference_cost}
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+
+
+def plot_pareto(table: list[dict], path: Path) -> None:
+    """Cost against the single-run error of each quantity, one point per setting; the Pareto front drawn."""
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(13, 4.6), constrained_layout=True)
+    axes = fig.subplots(1, 3)
+    shown = {"gamma0": r"$\dot\gamma_0$", "theta_deg": r"$\theta$", "decay_length": "creep decay length"}
+    reference = table[0]
+    markers = dict(zip(sorted({r["knob"] for r in table}), "os^vD<>phX*P+", strict=False))
+    for ax, (quantity, label) in zip(axes, shown.items(), strict=True):
+        short = QUANTITIES[quantity]
+        points = []
+        for row in table:
+            if not math.isfinite(row.get(quantity, math.nan)):
+                continue
+            # A single run's error: its seed scatter and the setting's bias, in quadrature, relative.
+            scatter = row[ERROR_COLUMNS[quantity]] * math.sqrt(row["n_seeds"]) / abs(row[quantity])
+            bias = row.get(f"rel_{short}", math.nan)
+            error = math.hypot(scatter, bias if math.isfinite(bias) else 0.0)
+            points.append((row["cpu_s"], error, row))
+        for cost, error, row in points:
+            ax.scatter(cost, error, marker=markers[row["knob"]], s=40,
+                       color="k" if row is reference else None, zorder=3)
+            ax.annotate(f"{row['knob'].replace('_', ' ')} {row['value']}" if row is not reference else "reference",
+                        (cost, error), textcoords="offset points", xytext=(4, 3), fontsize=6)
+        front, best = [], math.inf
+        for cost, error, _ in sorted(points, key=lambda p: p[0]):
+            if error < best:
+                front.append((cost, error))
+                best = error
+        if front:
+            ax.step(*zip(*front, strict=True), where="post", color="C3", lw=1, label="Pareto front")
+        ax.set(xscale="log", yscale="log", xlabel="CPU seconds per run", ylabel=f"relative error of {label}, one run")
+        ax.legend(fontsize=7)
+    fig.suptitle("Default drum, Omega = 0.02: each setting's cost against one run's error (scatter and bias)")
+    fig.savefig(path, dpi=130)
+
+
+def error_laws(table: list[dict]) -> dict:
+    """The power law of each quantity's seed scatter against the averaging time."""
+    rows = [r for r in table if r["knob"] == "average_seconds"]
+    laws = {}
+    for quantity in QUANTITIES:
+        times = [float(r["value"]) for r in rows]
+        scatter = [r[ERROR_COLUMNS[quantity]] * math.sqrt(r["n_seeds"]) for r in rows]
+        try:
+            law = error_law(times, scatter)
+        except ValueError:
+            continue
+        laws[quantity] = {"exponent": law.exponent, "exponent_ci95": list(law.exponent_interval),
+                          "scatter_at_1s": law.prefactor}
+    return laws
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("tradeoff", type=Path, help="the --directory benchmarks/tradeoff.yaml ran in")
+    parser.add_argument("--ranks", type=Path, help="the --directory benchmarks/tradeoff_ranks.yaml ran in")
+    parser.add_argument("--decide", type=Path, help="the --directory config/decide.yaml ran in")
+    parser.add_argument("--output-dir", type=Path, default=ROOT / "benchmarks" / "results")
+    parser.add_argument("--tolerance", type=float, default=0.05, help="for the summary's verdicts (default 0.05)")
+    args = parser.parse_args(argv)
+    try:
+        runs = collect_campaign(args.tradeoff, tradeoff_knob)
+        if args.ranks:
+            runs += collect_campaign(args.ranks, lambda case, scene: ("mpi_ranks", 2))
+        reference = _group(runs, "reference", "reference")
+        if len(reference) < 2:
+            raise ValueError("fewer than 2 reference runs")
+        kernels = kernel_rows(args.tradeoff, reference)
+        windows = window_rows(args.decide) if args.decide else []
+    except (OSError, KeyError, ValueError, StopIteration) as exc:
+        print(f"error: {args.tradeoff}: not a finished tradeoff campaign ({exc})", file=sys.stderr)
+        return 2
+    table = build_table(runs, kernels, windows)
+    table.append(steel_row(table))
+    args.output_dir.mkdir(parents=True, exist_ok=True)
+    write_table(table, args.output_dir / "tradeoff.csv")
+    plot_pareto(table, args.output_dir / "tradeoff.png")
+    runs_path = args.output_dir / "tradeoff_runs.csv"
+    with runs_path.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(runs[0]))
+        writer.writeheader()
+        for row in runs + kernels + windows:
+            writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+    laws = error_laws(table)
+    (args.output_dir / "tradeoff_laws.json").write_text(json.dumps(laws, indent=2) + "\n")
+    for row in table:
+        verdicts = []
+        for short in QUANTITIES.values():
+            if math.isfinite(row.get(f"rel_{short}", math.nan)):
+                verdict = verdict_from_bounds(row[f"rel_lo_{short}"], row[f"rel_hi_{short}"], 0.0, args.tolerance)
+                verdicts.append(f"{short} {row[f'rel_{short}']:+.3f} {verdict}")
+        print(f"{row['knob']:>18} {row['value']!s:>14} n={row['n_seeds']} cpu {row['cpu_s']:7.1f} s  "
+              + ", ".join(verdicts))
+    print(json.dumps(laws, indent=1))
+    print(f"wrote {args.output_dir / 'tradeoff.csv'}, tradeoff.png, tradeoff_runs.csv and tradeoff_laws.json")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
