@@ -29,6 +29,25 @@ properties:
       set:
         description: scene fields fixed for every group (numerical controls such as phases.average)
         $ref: "#/$defs/dotted_fields"
+      advise:
+        description: >
+          move every case to the cheapest settings whose measured shifts stay
+          within the tolerance on the quantities named (python -m dem_cases
+          advise; docs/tradeoff.md), after its set and sweep fields
+        type: object
+        additionalProperties: false
+        required: [tolerance]
+        properties:
+          tolerance: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1}
+          quantities:
+            type: array
+            minItems: 1
+            uniqueItems: true
+            items: {enum: [gamma0, lam, theta, decay_length]}
+          table:
+            description: a tradeoff table (default, the measured benchmarks/results/tradeoff.csv)
+            type: string
+            minLength: 1
       groups:
         type: array
         minItems: 1

@@ -27,6 +27,7 @@ from typing import Any
 
 import yaml
 
+from dem_cases.advisor import DEFAULT_QUANTITIES, TABLE, advise
 from dem_cases.errors import SceneError
 from dem_cases.spec import SCENES_DIR, Scene, load_scene, parse_scene
 from drumflow.campaign.errors import CampaignError
@@ -171,6 +172,9 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
         each group with ``scene``, optional ``label``, ``set`` (dotted scene
         fields fixed for the group, over the campaign's) and ``sweep`` (dotted
         scene fields mapped to lists of values; every combination is a case).
+        An optional ``advise`` (``tolerance``, ``quantities``) then moves each
+        case to the settings :func:`dem_cases.advisor.advise` gives it; those
+        join the case's overrides.
     base_dir : path-like
         Folder that relative scene paths start from.
 
@@ -212,6 +216,13 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
             data = apply_overrides(base, overrides, source=source)
             try:
                 scene = parse_scene(data, source=source)
+                if "advise" in campaign:
+                    request = campaign["advise"]
+                    table = Path(base_dir) / request["table"] if "table" in request else TABLE
+                    advice = advise(scene, request["tolerance"], request.get("quantities", DEFAULT_QUANTITIES),
+                                    table=table)
+                    overrides = {**overrides, **advice.overrides}
+                    scene = parse_scene(apply_overrides(base, overrides, source=source), source=source)
             except SceneError as exc:
                 raise SceneError(f"{exc} [scene {path}]") from None
             without_omega = {k: v for k, v in point.items() if k != "drum.omega"}

@@ -53,6 +53,26 @@ def test_campaign_set_applies_to_every_group_and_a_group_overrides_it():
     assert restitution == {"c_a": 0.5, "c_b": 0.7}
 
 
+def test_a_campaign_that_asks_for_advice_runs_each_case_at_the_advised_settings(tmp_path):
+    columns = ["knob", "value", "cpu_ratio", "n_seeds"] + [
+        f"{k}_{q}" for q in ("gamma0", "lam", "theta", "decay") for k in ("rel", "rel_lo", "rel_hi")]
+    within = ["0.0", "-0.01", "0.01"] * 4
+    (tmp_path / "table.csv").write_text("\n".join([
+        ",".join(columns),
+        ",".join(["timestep_fraction", "0.12", "0.5", "5", *within]),
+        ",".join(["contact_model", "hooke", "0.9", "5", *(["0.2", "0.15", "0.25"] * 4)]),  # beyond: not taken
+    ]) + "\n")
+    campaign = {"name": "c", "advise": {"tolerance": 0.05, "table": "table.csv"},
+                "groups": [{"scene": "smoke", "sweep": {"drum.omega": [0.02, 0.03]}}]}
+    cases = expand_campaign(campaign, base_dir=tmp_path)
+    assert [c.scene.numerics.timestep_fraction for c in cases] == [0.12, 0.12]
+    assert all(c.scene.grains.contact_model is None for c in cases)
+    assert cases[0].overrides == {"drum.omega": 0.02, "numerics.timestep_fraction": 0.12}
+    campaign["advise"]["table"] = "missing.csv"
+    with pytest.raises(SceneError, match="missing.csv: cannot read the tradeoff table"):
+        expand_campaign(campaign, base_dir=tmp_path)
+
+
 def test_without_a_sweep_a_group_is_one_case():
     cases = expand_campaign({"name": "c", "groups": [{"scene": "default"}]})
     assert [c.name for c in cases] == ["c_default"]
