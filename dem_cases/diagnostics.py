@@ -293,7 +293,8 @@ def predicted_flow_regime(scene: dict) -> dict:
 
 
 def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
-                        resumed_from: list[int], wall_time_s: float, nprocs: int) -> dict:
+                        resumed_from: list[int], wall_time_s: float, nprocs: int,
+                        cpu_time_s: float | None = None) -> dict:
     """Diagnostics of a run: time series and steady-state scalars.
 
     Parameters
@@ -310,6 +311,9 @@ def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
         Wall time of the last attempt (s).
     nprocs : int
         MPI processes of the last attempt.
+    cpu_time_s : float, optional
+        CPU seconds of the last attempt's LIGGGHTS processes, all ranks
+        (written as ``cpu_time_s``; None when not measured).
 
     Returns
     -------
@@ -385,6 +389,7 @@ def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
         "particle_steps_per_second": particle_steps / loop_time if loop_time > 0 else 0.0,
         "liggghts_loop_time_s": loop_time,
         "wall_time_s": wall_time_s,
+        "cpu_time_s": cpu_time_s,
         "nprocs": nprocs,
         "steps_done": rows[-1].step,
         "steps_total": steps["total"],

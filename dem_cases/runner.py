@@ -44,6 +44,7 @@ import re
 import shutil
 import signal
 import struct
+import resource
 import subprocess
 import sys
 import time
@@ -637,9 +638,9 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
     if restart is not None:
         log(f"{rundir.name}: resuming from step {restart[0]} of {total} ({restart[1].name})")
     if restart is not None and restart[0] >= total:
-        returncode, parsed, stopped, wall_time = 0, LogParser(), None, 0.0  # every step was done
+        returncode, parsed, stopped, wall_time, cpu_time = 0, LogParser(), None, 0.0, 0.0  # every step was done
     else:
-        returncode, parsed, stopped, wall_time = _attempt(rundir, deck, nprocs, force, derived,
+        returncode, parsed, stopped, wall_time, cpu_time = _attempt(rundir, deck, nprocs, force, derived,
                                                           progress_stream, log)
     if stopped is not None:
         raise RunError(f"{rundir}: {stopped}")
@@ -677,7 +678,7 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
         )
     _prune_restarts(rundir)
     diagnostics = compute_diagnostics(data, rows, loops, resumed_from=starts[1:],
-                                      wall_time_s=wall_time, nprocs=nprocs)
+                                      wall_time_s=wall_time, nprocs=nprocs, cpu_time_s=cpu_time)
     diagnostics["deck_sha256"] = deck_fingerprint(rundir)
     write_json(diagnostics_path, diagnostics)
     advice = fill_advice(diagnostics)
@@ -702,8 +703,12 @@ def fill_advice(diagnostics: dict) -> str | None:
 
 
 def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: dict,
-             progress_stream, log: Callable[[str], None]) -> tuple[int, LogParser, str | None, float]:
-    """One LIGGGHTS attempt: (exit code, parsed output, why it was stopped, wall time in s)."""
+             progress_stream, log: Callable[[str], None]) -> tuple[int, LogParser, str | None, float, float]:
+    """One LIGGGHTS attempt: (exit code, parsed output, why it was stopped, wall time in s, CPU time in s).
+
+    The CPU time is that of LIGGGHTS and every process under it (mpirun's
+    ranks), from the kernel's accounting of reaped children.
+    """
     total = derived["steps"]["total"]
     command = [
         *liggghts_command(nprocs), *deck,
@@ -712,7 +717,13 @@ def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: d
     ]
     mass = derived["particle_mass_si"]
     ke_limit = BLOWUP_FACTOR * derived["particle_count"] * 0.5 * mass * derived["impact_speed_si"] ** 2
-    started = time.monotonic()
+    started, cpu_before = time.monotonic(), _children_cpu_s()
     returncode, parsed, stopped = _stream_run(command, rundir, ke_limit,
                                               Progress(rundir.name, total, progress_stream), log)
-    return returncode, parsed, stopped, time.monotonic() - started
+    return returncode, parsed, stopped, time.monotonic() - started, _children_cpu_s() - cpu_before
+
+
+def _children_cpu_s() -> float:
+    """User and system CPU seconds of this process's reaped children so far."""
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime

@@ -443,6 +443,8 @@ def test_wall_drives_the_bed_and_fill_is_as_asked(killed_and_resumed):
     assert 25.0 < diagnostics["theta_deg"] < 50.0
     assert diagnostics["kinetic_energy_settled"] < 1e-3  # at rest before the drum turns
     assert diagnostics["particle_steps_per_second"] > 0
+    # LIGGGHTS' own CPU seconds: some, and no more than its ranks could use in the attempt's wall time.
+    assert 0.0 < diagnostics["cpu_time_s"] <= 1.05 * diagnostics["wall_time_s"] * diagnostics["nprocs"] + 0.5
 
 
 @pytest.mark.dem
