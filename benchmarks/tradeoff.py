@@ -25,10 +25,13 @@ fewer; seed-by-seed (paired) for analysis choices made on the same runs.
 ``detect_*`` is the smallest relative shift each comparison finds with 80%
 power.
 
-The cost ``cpu_s`` is per run: LIGGGHTS' core-seconds plus the
-coarse-graining's, from Snakemake's benchmark files (``cpu_time``, scaled to
-the job's whole wall time: Snakemake samples the process tree every 30 s
-after a job's first 30 s, so the last stretch of a job is missed). For the
+The cost ``cpu_s`` is per run: LIGGGHTS' core-seconds (``diagnostics.json``:
+``cpu_time_s``, or the loop time LIGGGHTS reports times its ranks) plus the
+coarse-graining's wall seconds from Snakemake's benchmark file. Snakemake's
+own ``cpu_time`` is kept in ``tradeoff_runs.csv`` beside it but not used: it
+samples the process tree every 30 s after a job's first 30 s and misses
+the end of a job (12.7 s against 32.6 s of LIGGGHTS loop for a 36 s run
+of the 502-grain drum, measured here). For the
 averaging windows it is the run's cost apportioned by the steps a run that
 stopped at the window's end would take; for the kernels, the reference's
 DEM plus this script's own coarse-graining time; for real steel it is
@@ -111,13 +114,19 @@ COLUMNS = ["knob", "value", "n_seeds", "cpu_s", "cpu_ratio",
 shifts, the single-run scatter and the fit's own claimed error of gamma0, the noise floor, and provenance."""
 
 
-def _benchmark_cpu(path: Path) -> float:
-    """A Snakemake benchmark file's cpu_time, scaled from its last sample to the job's whole wall time."""
+def _benchmark(path: Path) -> dict:
+    """A Snakemake benchmark file's row: ``s`` (wall seconds) and ``cpu_time``."""
     with path.open() as handle:
         row = next(csv.DictReader(handle, delimiter="\t"))
-    wall, cpu = float(row["s"]), float(row["cpu_time"])
-    last_sample = wall if wall <= 30.0 else 30.0 * math.floor(wall / 30.0)
-    return cpu * wall / max(last_sample, 1.0)
+    return {"s": float(row["s"]), "cpu_time": float(row["cpu_time"]) if row["cpu_time"] != "NA" else math.nan}
+
+
+def _dem_cpu(workdir: Path, case: str) -> float:
+    """A run's LIGGGHTS core-seconds: diagnostics' cpu_time_s, or its loop time times its ranks."""
+    diagnostics = json.loads((workdir / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
+    if diagnostics.get("cpu_time_s"):
+        return float(diagnostics["cpu_time_s"])
+    return float(diagnostics["liggghts_loop_time_s"]) * int(diagnostics["nprocs"])
 
 
 def _quantities(record: dict) -> dict:
@@ -154,10 +163,12 @@ def collect_campaign(workdir: Path, knob_of_case) -> list[dict]:
         case = fit_path.parent.name
         knob, value = knob_of_case(case, _scene(workdir, case))
         bench = workdir / "results" / "benchmarks"
-        cpu = _benchmark_cpu(bench / "run_liggghts" / f"{case}.tsv")
-        cpu += _benchmark_cpu(bench / "coarse_grain_profiles" / f"{case}.tsv")
+        run = _benchmark(bench / "run_liggghts" / f"{case}.tsv")
+        post = _benchmark(bench / "coarse_grain_profiles" / f"{case}.tsv")
         rows.append({"case": case, "knob": knob, "value": value, "seed": _scene(workdir, case)["scene"]["seed"],
-                     "cpu_s": cpu, **_quantities(json.loads(fit_path.read_text()))})
+                     "cpu_s": _dem_cpu(workdir, case) + post["s"], "run_wall_s": run["s"],
+                     "run_benchmark_cpu_time": run["cpu_time"], "coarse_grain_wall_s": post["s"],
+                     **_quantities(json.loads(fit_path.read_text()))})
     return rows
 
 
@@ -200,7 +211,7 @@ def kernel_rows(workdir: Path, reference_rows: list[dict]) -> list[dict]:
         for ref in reference_rows:
             rundir = workdir / "results" / "run_liggghts" / ref["case"]
             quantities, cpu = _coarse_grain_and_fit(rundir, {**BASE_SETTINGS, **change}, omega=0.02)
-            dem = _benchmark_cpu(workdir / "results" / "benchmarks" / "run_liggghts" / f"{ref['case']}.tsv")
+            dem = _dem_cpu(workdir, ref["case"])
             rows.append({"case": ref["case"], "knob": "kernel", "value": name, "seed": ref["seed"],
                          "cpu_s": dem + cpu, **quantities})
             print(f"kernel {name}: {ref['case']} gamma0 {quantities['gamma0']:.4f}", flush=True)
@@ -219,7 +230,7 @@ def window_rows(decide: Path) -> list[dict]:
         average_start = steps["fill"] + steps["transient"]
         first = next(i for i, step in enumerate(dumps) if step >= average_start)
         dump_s = derived["dump_every_steps"] * derived["timestep_si"]
-        run_cpu = _benchmark_cpu(decide / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv")
+        run_cpu = _dem_cpu(decide, case)
         for seconds in WINDOWS_S:
             frames = round(seconds / dump_s)
             settings = {**BASE_SETTINGS, "start_frame": first, "stop_frame": min(first + frames, len(dumps))}

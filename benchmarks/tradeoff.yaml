@@ -1,8 +1,8 @@
 # Speed against accuracy, knob by knob (benchmarks/tradeoff.py): the default
 # drum (H = 20 d, W = 2.33 d, rotating frictional end plates, e = 0.6,
 # E = 5 MPa, Hertz, time step 0.06 of the Rayleigh time) at Omega = 0.02,
-# and each knob moved away from it alone. The reference has six seeds; each
-# other setting five (three for H = 30 d and E = 50 MPa, two for E = 500 MPa,
+# and each knob moved away from it alone (the time step to 0.12 and 0.18).
+# The reference has six seeds; each other setting five (three for H = 30 d and E = 50 MPa, two for E = 500 MPa,
 # the costly ones), and the seed-to-seed scatter they share, pooled over
 # every setting, is what each shift is judged against. The coarse-graining
 # kernel is varied on the reference runs by benchmarks/tradeoff.py itself,
@@ -71,6 +71,11 @@ campaign:
       label: rolling
       sweep:
         friction.rolling: [0.05]
+        seed: [1, 2, 3, 4, 5]
+    - scene: default
+      label: timestep
+      sweep:
+        numerics.timestep_fraction: [0.12, 0.18]
         seed: [1, 2, 3, 4, 5]
     - scene: default
       label: hooke
