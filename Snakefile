@@ -1,5 +1,5 @@
 # drumflow: rotating-drum DEM campaigns against the Bonamy-Mills model.
-# Scenes -> LIGGGHTS decks -> runs -> depth profiles -> fits -> report.
+# Scenes -> LIGGGHTS decks -> runs -> depth profiles (and stress) -> fits -> report.
 # The rules live in workflow/rules/, the glue scripts in workflow/scripts/.
 from snakemake.utils import min_version
 
@@ -15,6 +15,7 @@ report: "workflow/report/workflow.rst"
 include: "workflow/rules/common.smk"
 include: "workflow/rules/dem.smk"
 include: "workflow/rules/profiles.smk"
+include: "workflow/rules/stress.smk"
 include: "workflow/rules/fit.smk"
 include: "workflow/rules/report.smk"
 

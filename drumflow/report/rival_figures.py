@@ -54,6 +54,19 @@ def _rival_velocity(r: dict, model: str) -> tuple[np.ndarray, np.ndarray]:
     return r["z"][domain], solve(r["z"][domain], r["mu"][domain], r["pressure"][domain], **p)
 
 
+def _draw_uncompared(ax, ranking: CaseRanking) -> None:
+    """A case without a comparison: its measured profile (rows with v > 0) and why."""
+    table = read_profile_table(ranking.profiles, ("velocity_rel", "velocity_rel_err"))
+    z, v, err = table["z"], table["velocity_rel"], table["velocity_rel_err"]
+    ok = (v > 0) & (z <= 0)
+    if np.any(ok):
+        ax.errorbar(v[ok], z[ok], xerr=err[ok], fmt="o", ms=3, color="0.5", label="DEM, v relative to the bed")
+        ax.set_xscale("log")
+        ax.legend(fontsize=7, loc="upper left")
+    ax.text(0.98, 0.02, f"not compared:\n{ranking.reason}", transform=ax.transAxes, ha="right", va="bottom",
+            fontsize=7, wrap=True)
+
+
 def plot_rival_profiles(rankings: Sequence[CaseRanking], output) -> None:
     """Per case, v relative to the bed against z on a log scale, with Bonamy-Mills, local mu(I) and non-local fluidity.
 
@@ -72,8 +85,7 @@ def plot_rival_profiles(rankings: Sequence[CaseRanking], output) -> None:
         ax.set_ylabel("z (d)")
         r = ranking.comparison
         if r is None:
-            ax.text(0.5, 0.5, f"not compared:\n{ranking.reason}", transform=ax.transAxes, ha="center", va="center",
-                    fontsize=7, wrap=True)
+            _draw_uncompared(ax, ranking)
             continue
         z, v, err = r["z_fit"], r["v_fit"], r["v_err_fit"]
         ax.errorbar(v, z, xerr=err, fmt="o", ms=3, color="k", label="DEM, v relative to the bed")

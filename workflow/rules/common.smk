@@ -30,6 +30,27 @@ wildcard_constraints:
     variant="|".join(re.escape(name) for name in VARIANTS) or "no-variant",
 
 
+CONTACT_CASES = sorted(
+    name for name, case in CASES.items() if case.scene.writes_contacts
+)
+"""The cases whose runs dump their contact lists."""
+
+
+def judged_profile(case, part="profiles"):
+    """The profile CSV (or, part="sidecar", its JSON) the judge reads for a case: with the stress where there is one.
+
+    The stress profile's leading columns and sidecar are the profile's own
+    (postproc.stress), so the judge fits the same numbers and can also
+    rank the rivals (creep_needs_nonlocal).
+    """
+    step = (
+        rules.coarse_grain_stress
+        if case in CONTACT_CASES
+        else rules.coarse_grain_profiles
+    )
+    return expand(getattr(step.output, part), case=case)[0]
+
+
 def case_scene_file(wildcards):
     """The scene YAML a case starts from."""
     return str(CASES[wildcards.case].scene_path)
@@ -96,12 +117,16 @@ def liggghts_minutes(wildcards, threads):
 
 
 def campaign_targets():
-    """Everything the report shows: per-case figures and the campaign's figures and tables."""
+    """Everything the report shows: per-case figures and the campaign's figures and tables.
+
+    The rivals' ranking only when a case dumps its contacts (stress.smk).
+    """
     per_case = [rules.draw_drum.output.picture, *rules.plot_case.output]
     campaign = [
         *rules.plot_campaign.output,
         *rules.tabulate_cost.output,
         *rules.paper_figure.output,
+        *(rules.rank_rivals.output if CONTACT_CASES else []),
     ]
     return expand(per_case, case=sorted(CASES)) + expand(campaign, campaign=CAMPAIGN)
 

@@ -99,7 +99,11 @@ rule tabulate_cost:
             step: expand(getattr(rules, step).benchmark, case=sorted(CASES))
             for step in BENCHMARKED_PER_CASE
         },
+        coarse_grain_stress=expand(
+            rules.coarse_grain_stress.benchmark, case=CONTACT_CASES
+        ),
         judge_campaign=rules.judge_campaign.benchmark,
+        rank_rivals=rules.rank_rivals.benchmark if CONTACT_CASES else [],
     output:
         cost=report(
             "results/tabulate_cost/{campaign}/cost.html",
@@ -114,7 +118,10 @@ rule tabulate_cost:
         mem_mb=500,
         runtime=5,
     params:
-        cases=sorted(CASES),
+        cases={
+            **{step: sorted(CASES) for step in BENCHMARKED_PER_CASE},
+            "coarse_grain_stress": CONTACT_CASES,
+        },
     script:
         "../scripts/tabulate_cost.py"
 
