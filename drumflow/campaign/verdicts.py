@@ -568,7 +568,7 @@ def judge_creep_needs_nonlocal(cases, settings, claim):
             items.append((case, rivals))
     tol = settings.creep_nonlocal_delta_chi2
     if not items:
-        return _row(claim, settings, verdict="not tested", tolerance=tol, evidence=f"no case has a stress profile{_left_out(left)}",
+        return _row(claim, settings, verdict="not tested", tolerance=tol, evidence=f"no case with a stress profile met the claim's preconditions{_left_out(left)}",
                     decide_with="cases run with output.contacts: true, their stress coarse-grained (postproc.stress)")
     total, per_case = 0.0, []
     for case, r in items:
