@@ -183,8 +183,14 @@ def _materials(scene: Scene) -> list[str]:
         [f.particle_drum, 0.0, 0.0],
         [end, 0.0, 0.0],
     ]
-    lines = [
-        "# Materials: type 1 grains, 2 drum wall, 3 end walls",
+    lines = ["# Materials: type 1 grains, 2 drum wall, 3 end walls"]
+    # LIGGGHTS 3.8 stops on a Young's modulus outside [5e6, 1e9] Pa in SI units
+    # unless told the grains are meant to be that soft or that hard (measured).
+    if g.youngs_modulus_pa < LIGGGHTS_SOFTEST_PA:
+        lines.append("soft_particles yes")
+    elif g.youngs_modulus_pa > LIGGGHTS_HARDEST_PA:
+        lines.append("hard_particles yes")
+    lines += [
         f"fix m_young all property/global youngsModulus peratomtype {per_type(g.youngs_modulus_pa)}",
         f"fix m_poisson all property/global poissonsRatio peratomtype {per_type(g.poisson_ratio)}",
         "fix m_restitution all property/global coefficientRestitution peratomtypepair 3 "
@@ -205,6 +211,12 @@ def _materials(scene: Scene) -> list[str]:
             + " ".join(_fmt(v) for row in rolling for v in row)
         )
     return lines
+
+
+LIGGGHTS_SOFTEST_PA = 5.0e6
+"""The softest Young's modulus LIGGGHTS 3.8 takes in SI units without ``soft_particles yes``."""
+LIGGGHTS_HARDEST_PA = 1.0e9
+"""The hardest it takes without ``hard_particles yes``."""
 
 
 def _contact_model(scene: Scene) -> str:

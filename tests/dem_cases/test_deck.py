@@ -142,6 +142,18 @@ def test_dumps_hold_only_the_columns_postproc_reads(rendered):
     assert dump_lines[0].split()[6:] == list(DUMP_COLUMNS)
 
 
+@pytest.mark.parametrize(("youngs_modulus_pa", "line"), [(5.0e5, "soft_particles yes"), (5.0e6, None),
+                                                        (1.0e9, None), (2.0e11, "hard_particles yes")])
+def test_grains_outside_liggghts_stiffness_range_get_its_override_and_no_others(smoke_data, tmp_path,
+                                                                                 youngs_modulus_pa, line):
+    # LIGGGHTS 3.8 stops on E < 5e6 or E > 1e9 Pa in SI units without these (measured).
+    smoke_data["grains"]["youngs_modulus_pa"] = youngs_modulus_pa
+    render_deck(parse_scene(smoke_data), tmp_path / "deck")
+    text = deck_text(tmp_path / "deck")
+    for override in ("soft_particles yes", "hard_particles yes"):
+        assert (override in text) == (override == line)
+
+
 def test_scene_json_holds_resolved_scene_and_derived_values(rendered, smoke_data):
     name, rundir = rendered
     data = json.loads((rundir / "scene.json").read_text())
