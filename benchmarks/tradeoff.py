@@ -40,7 +40,7 @@ extrapolated from the measured cost, as steps grow as E^(1/2).
 Usage::
 
     .venv/bin/python benchmarks/tradeoff.py /work/tradeoff-run --ranks /work/tradeoff-ranks-run \\
-        --decide /work/decide-run
+        --decide /work/decide-run --walls /work/wall-geometry-run
 """
 
 from __future__ import annotations
@@ -204,6 +204,17 @@ BASE_SETTINGS = {"strip_half_width": 3.0, "kernel": "heaviside", "kernel_width":
 """The tradeoff campaign's coarse_grain block (benchmarks/tradeoff.yaml)."""
 
 
+def wall_rows(walls: Path) -> list[dict]:
+    """benchmarks/wall_geometry.py's runs: the smooth drum with mesh end planes."""
+    rows = []
+    for fit_path in sorted((walls / "results" / "run_liggghts").glob("*/fit.json")):
+        case = fit_path.parent.name
+        scene = _scene(walls, case)
+        rows.append({"case": case, "knob": "end_wall_geometry", "value": "mesh", "seed": scene["scene"]["seed"],
+                     "cpu_s": _dem_cpu(walls, case), **_quantities(json.loads(fit_path.read_text()))})
+    return rows
+
+
 def kernel_rows(workdir: Path, reference_rows: list[dict]) -> list[dict]:
     """The reference runs coarse-grained with each kernel of :data:`KERNELS`."""
     rows = []
@@ -264,7 +275,7 @@ def summarise(rows: list[dict], reference: list[dict], *, paired: bool, referenc
             out["scatter_gamma0"] = float(finite.std(ddof=1)) if finite.size > 1 else math.nan
             claimed = [r["gamma0_claimed_err"] for r in rows]
             out["claimed_gamma0_err"] = float(np.nanmean(claimed)) if np.isfinite(claimed).any() else math.nan
-        if rows is reference:
+        if rows is reference:  # a reference row: its own shifts are not defined
             for kind in ("shift", "rel", "rel_lo", "rel_hi", "detect"):
                 out[f"{kind}_{short}"] = math.nan
             continue
@@ -285,9 +296,10 @@ def summarise(rows: list[dict], reference: list[dict], *, paired: bool, referenc
     return out
 
 
-def build_table(runs: list[dict], kernels: list[dict], windows: list[dict]) -> list[dict]:
+def build_table(runs: list[dict], kernels: list[dict], windows: list[dict], walls: list[dict] = ()) -> list[dict]:
     """Every setting of every knob, each against its reference, in knob order."""
     reference = _group(runs, "reference", "reference")
+    smooth = _group(runs, "end_walls", "frictionless")
     settings = sorted({(r["knob"], str(r["value"])) for r in runs if r["knob"] != "reference"})
     groups = [reference] + [_group(runs, k, next(r["value"] for r in runs if r["knob"] == k and str(r["value"]) == v))
                             for k, v in settings]
@@ -302,12 +314,18 @@ def build_table(runs: list[dict], kernels: list[dict], windows: list[dict]) -> l
         if group:
             table.append(summarise(group, reference, paired=True, reference_name="reference (same runs)",
                                    pooled=pooled))
+    if walls and smooth:
+        table.append(summarise(list(walls), smooth, paired=False, reference_name="end_walls frictionless (primitive)",
+                               pooled=pooled, note="frictionless end walls as static meshes"))
     full = _group(windows, "average_seconds", WINDOWS_S[-1])
     for seconds in WINDOWS_S:
         group = _group(windows, "average_seconds", seconds)
         if group:
-            table.append(summarise(group, full, paired=True, reference_name="decide runs' 8 s (same runs)",
-                                   pooled=pooled, note="the decide runs (2.5 s transient)"))
+            last = seconds == WINDOWS_S[-1]
+            table.append(summarise(group, group if last else full, paired=True, pooled=pooled,
+                                   reference_name="itself: the windows' reference" if last
+                                   else "decide runs' 8 s (same runs)",
+                                   note="the decide runs (2.5 s transient)"))
     return table
 
 
@@ -332,10 +350,48 @@ def write_table(table: list[dict], path: Path) -> None:
             writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
 
 
+TRADE_KNOBS = ("reference", "timestep_fraction", "youngs_modulus_pa", "contact_model", "rolling_friction",
+               "average_seconds", "kernel", "mpi_ranks", "end_wall_geometry")
+"""Knobs a user trades for speed; the others (drum size, restitution, end-wall friction) define the drum."""
+
+
+def plot_shifts(table: list[dict], path: Path, tolerance: float) -> None:
+    """Every setting's relative shift with its 95% interval, per quantity, against a tolerance band."""
+    from matplotlib.figure import Figure
+
+    rows = [r for r in table if r["knob"] != "reference" and math.isfinite(r.get("rel_gamma0", math.nan))]
+    fig = Figure(figsize=(13, 0.32 * len(rows) + 1.6), constrained_layout=True)
+    axes = fig.subplots(1, 3, sharey=True)
+    labels = [f"{r['knob'].replace('_', ' ')} = {r['value']} ({r['n_seeds']})" for r in rows]
+    y = np.arange(len(rows))
+    for ax, (short, label) in zip(axes, (("gamma0", r"$\dot\gamma_0$"), ("theta", r"$\theta$"),
+                                         ("decay", "creep decay length")), strict=True):
+        rel = np.array([r[f"rel_{short}"] for r in rows])
+        lo = np.array([r[f"rel_lo_{short}"] for r in rows])
+        hi = np.array([r[f"rel_hi_{short}"] for r in rows])
+        inside = (lo >= -tolerance) & (hi <= tolerance)
+        outside = (hi < -tolerance) | (lo > tolerance)
+        colours = np.where(inside, "C2", np.where(outside, "C3", "C7"))
+        ax.axvspan(-tolerance, tolerance, color="0.9", zorder=0)
+        ax.axvline(0.0, color="0.5", lw=0.8)
+        for i in range(len(rows)):
+            ax.errorbar(rel[i], y[i], xerr=[[rel[i] - lo[i]], [hi[i] - rel[i]]], fmt="o", color=colours[i], ms=4)
+        ax.set(xlabel=f"relative shift of {label}, 95% interval", xscale="symlog", xlim=(-1.5, 1.5))
+        ax.set_xscale("symlog", linthresh=0.05)
+        ticks = [-1.0, -0.3, -0.1, 0.0, 0.1, 0.3, 1.0]
+        ax.set_xticks(ticks, [f"{t:+g}" if t else "0" for t in ticks])
+    axes[0].set_yticks(y, labels, fontsize=7)
+    axes[0].invert_yaxis()
+    fig.suptitle(f"Each setting against its reference (seeds in brackets): green within +-{tolerance:g},"
+                 " red beyond, grey undecided; shaded: the tolerance")
+    fig.savefig(path, dpi=130)
+
+
 def plot_pareto(table: list[dict], path: Path) -> None:
     """Cost against the single-run error of each quantity, one point per setting; the Pareto front drawn."""
     from matplotlib.figure import Figure
 
+    table = [r for r in table if r["knob"] in TRADE_KNOBS]
     fig = Figure(figsize=(13, 4.6), constrained_layout=True)
     axes = fig.subplots(1, 3)
     shown = {"gamma0": r"$\dot\gamma_0$", "theta_deg": r"$\theta$", "decay_length": "creep decay length"}
@@ -366,7 +422,8 @@ def plot_pareto(table: list[dict], path: Path) -> None:
             ax.step(*zip(*front, strict=True), where="post", color="C3", lw=1, label="Pareto front")
         ax.set(xscale="log", yscale="log", xlabel="CPU seconds per run", ylabel=f"relative error of {label}, one run")
         ax.legend(fontsize=7)
-    fig.suptitle("Default drum, Omega = 0.02: each setting's cost against one run's error (scatter and bias)")
+    fig.suptitle("Default drum, Omega = 0.02: each setting a user trades, its cost against one run's error"
+                 " (seed scatter and bias in quadrature)")
     fig.savefig(path, dpi=130)
 
 
@@ -382,7 +439,13 @@ def error_laws(table: list[dict]) -> dict:
         except ValueError:
             continue
         laws[quantity] = {"exponent": law.exponent, "exponent_ci95": list(law.exponent_interval),
-                          "scatter_at_1s": law.prefactor}
+                          "scatter_at_1s": law.prefactor, "seconds": times, "scatter": scatter}
+    claimed = [r["claimed_gamma0_err"] for r in rows]
+    law = error_law([float(r["value"]) for r in rows], claimed)
+    laws["gamma0_claimed"] = {"exponent": law.exponent, "exponent_ci95": list(law.exponent_interval),
+                              "error_at_1s": law.prefactor, "claimed": claimed,
+                              "note": "the fits' own gamma0 errors (block averages), mean over the seeds"}
+    laws["noise_floor"] = {"seconds": [float(r["value"]) for r in rows], "median": [r["noise_floor"] for r in rows]}
     return laws
 
 
@@ -391,6 +454,7 @@ def main(argv=None) -> int:
     parser.add_argument("tradeoff", type=Path, help="the --directory benchmarks/tradeoff.yaml ran in")
     parser.add_argument("--ranks", type=Path, help="the --directory benchmarks/tradeoff_ranks.yaml ran in")
     parser.add_argument("--decide", type=Path, help="the --directory config/decide.yaml ran in")
+    parser.add_argument("--walls", type=Path, help="the -o folder of benchmarks/wall_geometry.py")
     parser.add_argument("--output-dir", type=Path, default=ROOT / "benchmarks" / "results")
     parser.add_argument("--tolerance", type=float, default=0.05, help="for the summary's verdicts (default 0.05)")
     args = parser.parse_args(argv)
@@ -403,19 +467,22 @@ def main(argv=None) -> int:
             raise ValueError("fewer than 2 reference runs")
         kernels = kernel_rows(args.tradeoff, reference)
         windows = window_rows(args.decide) if args.decide else []
+        walls = wall_rows(args.walls) if args.walls else []
     except (OSError, KeyError, ValueError, StopIteration) as exc:
         print(f"error: {args.tradeoff}: not a finished tradeoff campaign ({exc})", file=sys.stderr)
         return 2
-    table = build_table(runs, kernels, windows)
-    table.append(steel_row(table))
+    table = build_table(runs, kernels, windows, walls)
+    if any(r["knob"] == "youngs_modulus_pa" for r in table):
+        table.append(steel_row(table))
     args.output_dir.mkdir(parents=True, exist_ok=True)
     write_table(table, args.output_dir / "tradeoff.csv")
     plot_pareto(table, args.output_dir / "tradeoff.png")
+    plot_shifts(table, args.output_dir / "tradeoff_shifts.png", args.tolerance)
     runs_path = args.output_dir / "tradeoff_runs.csv"
     with runs_path.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(runs[0]))
         writer.writeheader()
-        for row in runs + kernels + windows:
+        for row in runs + kernels + windows + walls:
             writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
     laws = error_laws(table)
     (args.output_dir / "tradeoff_laws.json").write_text(json.dumps(laws, indent=2) + "\n")
