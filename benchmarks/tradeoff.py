@@ -25,13 +25,11 @@ fewer; seed-by-seed (paired) for analysis choices made on the same runs.
 ``detect_*`` is the smallest relative shift each comparison finds with 80%
 power.
 
-The cost ``cpu_s`` is per run: LIGGGHTS' core-seconds (``diagnostics.json``:
-``cpu_time_s``, or the loop time LIGGGHTS reports times its ranks) plus the
-coarse-graining's wall seconds from Snakemake's benchmark file. Snakemake's
-own ``cpu_time`` is kept in ``tradeoff_runs.csv`` beside it but not used: it
-samples the process tree every 30 s after a job's first 30 s and misses
-the end of a job (12.7 s against 32.6 s of LIGGGHTS loop for a 36 s run
-of the 502-grain drum, measured here). For the
+The cost ``cpu_s`` is per run: LIGGGHTS' CPU seconds (``diagnostics.json``'s
+``cpu_time_s`` where the runner wrote it, else Snakemake's benchmark
+``cpu_time``, scaled for the stretch after its last sample; see
+:func:`_dem_cpu`) plus the coarse-graining's wall seconds from its
+benchmark file. For the
 averaging windows it is the run's cost apportioned by the steps a run that
 stopped at the window's end would take; for the kernels, the reference's
 DEM plus this script's own coarse-graining time; for real steel it is
@@ -122,11 +120,22 @@ def _benchmark(path: Path) -> dict:
 
 
 def _dem_cpu(workdir: Path, case: str) -> float:
-    """A run's LIGGGHTS core-seconds: diagnostics' cpu_time_s, or its loop time times its ranks."""
+    """A run's LIGGGHTS CPU seconds: diagnostics' ``cpu_time_s``, or Snakemake's benchmark ``cpu_time``.
+
+    Snakemake samples a job's processes every second for its first 30 s, then
+    every 30 s, so its ``cpu_time`` misses the stretch after the last sample:
+    it is scaled by the job's wall time over the time of that sample.
+    LIGGGHTS' loop time is not used: it is wall time, and on a shared machine
+    it inflates (the decide campaign's 1,414-grain runs, the same work each,
+    took 184-1,293 s of loop time for 159-206 s of CPU).
+    """
     diagnostics = json.loads((workdir / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
     if diagnostics.get("cpu_time_s"):
         return float(diagnostics["cpu_time_s"])
-    return float(diagnostics["liggghts_loop_time_s"]) * int(diagnostics["nprocs"])
+    bench = _benchmark(workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv")
+    wall = bench["s"]
+    last_sample = wall if wall <= 30.0 else 30.0 * math.floor(wall / 30.0)
+    return bench["cpu_time"] * wall / last_sample
 
 
 def _quantities(record: dict) -> dict:
@@ -167,6 +176,8 @@ def collect_campaign(workdir: Path, knob_of_case) -> list[dict]:
         post = _benchmark(bench / "coarse_grain_profiles" / f"{case}.tsv")
         rows.append({"case": case, "knob": knob, "value": value, "seed": _scene(workdir, case)["scene"]["seed"],
                      "cpu_s": _dem_cpu(workdir, case) + post["s"], "run_wall_s": run["s"],
+                     "liggghts_loop_s": json.loads((workdir / "results" / "run_liggghts" / case
+                                                    / "diagnostics.json").read_text())["liggghts_loop_time_s"],
                      "run_benchmark_cpu_time": run["cpu_time"], "coarse_grain_wall_s": post["s"],
                      **_quantities(json.loads(fit_path.read_text()))})
     return rows

@@ -1,0 +1,80 @@
+"""The decide campaign as given against the same campaign at the advisor's settings: CPU and verdicts.
+
+Reads two finished workflow folders, ``config/decide.yaml``'s and
+``config/decide_advised.yaml``'s, and writes
+``benchmarks/results/advised/comparison.json`` and ``comparison.csv``: per
+claim the verdict of each campaign and its measured value, and the total
+LIGGGHTS core-seconds of each (``diagnostics.json``: ``cpu_time_s``, or the
+loop time times the ranks), with the advice each case ran at.
+
+Usage::
+
+    .venv/bin/python benchmarks/advised_goal.py /work/decide-run /work/advised-run
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def campaign_cost(workdir: Path) -> tuple[float, int]:
+    """Total LIGGGHTS core-seconds of a workflow folder's runs, and the number of runs."""
+    total, count = 0.0, 0
+    for path in sorted((workdir / "results" / "run_liggghts").glob("*/diagnostics.json")):
+        d = json.loads(path.read_text())
+        total += float(d.get("cpu_time_s") or d["liggghts_loop_time_s"] * d["nprocs"])
+        count += 1
+    return total, count
+
+
+def verdicts(workdir: Path) -> dict:
+    path = next((workdir / "results" / "judge_campaign").glob("*/verdicts.csv"))
+    with path.open(newline="") as handle:
+        return {row["claim"]: row for row in csv.DictReader(handle)}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("given", type=Path, help="config/decide.yaml's workflow folder")
+    parser.add_argument("advised", type=Path, help="config/decide_advised.yaml's workflow folder")
+    parser.add_argument("--output-dir", type=Path, default=ROOT / "benchmarks" / "results" / "advised")
+    args = parser.parse_args(argv)
+    try:
+        given, advised = verdicts(args.given), verdicts(args.advised)
+        cost_given, runs_given = campaign_cost(args.given)
+        cost_advised, runs_advised = campaign_cost(args.advised)
+    except (OSError, StopIteration, KeyError) as exc:
+        print(f"error: not two finished campaigns ({exc})", file=sys.stderr)
+        return 2
+    rows = []
+    for claim, row in given.items():
+        other = advised.get(claim, {})
+        rows.append({"claim": claim, "verdict_given": row["verdict"], "verdict_advised": other.get("verdict", ""),
+                     "measured_given": row.get("measured", ""), "measured_advised": other.get("measured", ""),
+                     "same": row["verdict"] == other.get("verdict")})
+    summary = {"given": {"core_seconds": cost_given, "runs": runs_given},
+               "advised": {"core_seconds": cost_advised, "runs": runs_advised},
+               "cpu_ratio": cost_advised / cost_given,
+               "same_verdicts": sum(r["same"] for r in rows), "claims": len(rows), "per_claim": rows}
+    args.output_dir.mkdir(parents=True, exist_ok=True)
+    (args.output_dir / "comparison.json").write_text(json.dumps(summary, indent=2) + "\n")
+    with (args.output_dir / "comparison.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    print(f"given: {cost_given:,.0f} core-s over {runs_given} runs; advised: {cost_advised:,.0f} core-s over"
+          f" {runs_advised} runs ({summary['cpu_ratio']:.2f}x); same verdict on {summary['same_verdicts']}"
+          f" of {len(rows)} claims")
+    for r in rows:
+        print(f"  {r['claim']:>24}: {r['verdict_given']:>12} -> {r['verdict_advised']}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
