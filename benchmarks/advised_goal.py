@@ -4,8 +4,9 @@ Reads two finished workflow folders, ``config/decide.yaml``'s and
 ``config/decide_advised.yaml``'s, and writes
 ``benchmarks/results/advised/comparison.json`` and ``comparison.csv``: per
 claim the verdict of each campaign and its measured value, and the total
-LIGGGHTS core-seconds of each (``diagnostics.json``: ``cpu_time_s``, or the
-loop time times the ranks), with the advice each case ran at.
+LIGGGHTS CPU seconds of each, over the cases the campaign fitted
+(``diagnostics.json``'s ``cpu_time_s``, or Snakemake's benchmark
+``cpu_time`` with its tail, as ``benchmarks/tradeoff.py`` counts them).
 
 Usage::
 
@@ -21,22 +22,21 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
 
 
 def campaign_cost(workdir: Path) -> tuple[float, int]:
-    """Total LIGGGHTS core-seconds of a workflow folder's runs, and the number of runs."""
-    total, count = 0.0, 0
-    for path in sorted((workdir / "results" / "run_liggghts").glob("*/diagnostics.json")):
-        d = json.loads(path.read_text())
-        total += float(d.get("cpu_time_s") or d["liggghts_loop_time_s"] * d["nprocs"])
-        count += 1
-    return total, count
+    """Total LIGGGHTS CPU seconds of a campaign's runs (as benchmarks/tradeoff.py counts them), and how many."""
+    from tradeoff import _dem_cpu
+
+    cases = [p.parent.name for p in sorted((workdir / "results" / "fit_profile").glob("*/fit.json"))]
+    return sum(_dem_cpu(workdir, case) for case in cases), len(cases)
 
 
 def verdicts(workdir: Path) -> dict:
     path = next((workdir / "results" / "judge_campaign").glob("*/verdicts.csv"))
     with path.open(newline="") as handle:
-        return {row["claim"]: row for row in csv.DictReader(handle)}
+        return {row["claim_id"]: row for row in csv.DictReader(handle)}
 
 
 def main(argv=None) -> int:
