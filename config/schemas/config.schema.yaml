@@ -45,7 +45,9 @@ properties:
             uniqueItems: true
             items: {enum: [gamma0, lam, theta, decay_length]}
           table:
-            description: a tradeoff table (default, the measured benchmarks/results/tradeoff.csv)
+            description: >
+              a tradeoff table, relative to the working directory or else to the
+              drumflow checkout (default, the measured benchmarks/results/tradeoff.csv)
             type: string
             minLength: 1
       groups:

@@ -218,7 +218,7 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
                 scene = parse_scene(data, source=source)
                 if "advise" in campaign:
                     request = campaign["advise"]
-                    table = Path(base_dir) / request["table"] if "table" in request else TABLE
+                    table = advice_table(request.get("table"), base_dir)
                     advice = advise(scene, request["tolerance"], request.get("quantities", DEFAULT_QUANTITIES),
                                     table=table)
                     overrides = {**overrides, **advice.overrides}
@@ -234,6 +234,21 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
         msg = f"campaign {prefix!r}: two cases would be named {repeated[0]!r}; give the groups distinct 'label's"
         raise CampaignError(msg)
     return cases
+
+
+def advice_table(table: str | None, base_dir: str | Path = ".") -> Path:
+    """The tradeoff table a campaign's ``advise`` names: relative to `base_dir`, else to the drumflow checkout.
+
+    ``None`` is the measured table (:data:`dem_cases.advisor.TABLE`). A
+    relative path that is not under `base_dir` (the working directory) is
+    looked for in the source checkout, so that a config of the repository,
+    such as ``config/decide_advised.yaml``, runs in any ``--directory``.
+    """
+    if table is None:
+        return TABLE
+    path = Path(base_dir) / table
+    checkout = Path(__file__).resolve().parents[2] / table
+    return checkout if not path.exists() and checkout.exists() else path
 
 
 def case_scene(scene_path: str | Path, overrides: Mapping[str, Any], name: str = "<case>") -> Scene:

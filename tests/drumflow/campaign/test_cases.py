@@ -10,7 +10,14 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from dem_cases.errors import SceneError
-from drumflow.campaign.cases import CONFIG_SCHEMA, Case, apply_overrides, expand_campaign, load_campaign_config
+from drumflow.campaign.cases import (
+    CONFIG_SCHEMA,
+    Case,
+    advice_table,
+    apply_overrides,
+    expand_campaign,
+    load_campaign_config,
+)
 from drumflow.campaign.errors import CampaignError
 from tests.fuzzing import FUZZ, damaged_bytes, retyped_fields, retyped_value
 
@@ -68,6 +75,8 @@ def test_a_campaign_that_asks_for_advice_runs_each_case_at_the_advised_settings(
     assert [c.scene.numerics.timestep_fraction for c in cases] == [0.12, 0.12]
     assert all(c.scene.grains.contact_model is None for c in cases)
     assert cases[0].overrides == {"drum.omega": 0.02, "numerics.timestep_fraction": 0.12}
+    # A path under neither the working directory nor the checkout names the working directory's.
+    assert advice_table("benchmarks/results/advised/tradeoff_used.csv", tmp_path).is_file()  # the checkout's
     campaign["advise"]["table"] = "missing.csv"
     with pytest.raises(SceneError, match="missing.csv: cannot read the tradeoff table"):
         expand_campaign(campaign, base_dir=tmp_path)
