@@ -32,7 +32,7 @@ from dem_cases.errors import SceneError
 from dem_cases.spec import SCENES_DIR, Scene, load_scene, parse_scene
 from drumflow.campaign.errors import CampaignError
 
-__all__ = ["CONFIG_SCHEMA", "Case", "apply_overrides", "case_scene", "check_campaign_config", "expand_campaign",
+__all__ = ["CONFIG_SCHEMA", "Case", "advice_table", "apply_overrides", "case_scene", "check_campaign_config", "expand_campaign",
            "load_campaign_config", "scene_file"]
 
 CONFIG_SCHEMA = Path(__file__).with_name("config.schema.yaml")
