@@ -4,8 +4,8 @@ Reads two finished workflow folders, ``config/decide.yaml``'s and
 ``config/decide_advised.yaml``'s, and writes
 ``benchmarks/results/advised/comparison.json`` and ``comparison.csv``: per
 claim the verdict of each campaign and its measured value, and the total
-LIGGGHTS CPU seconds of each, over the cases the campaign fitted
-(``diagnostics.json``'s ``cpu_time_s``, or Snakemake's benchmark
+LIGGGHTS CPU seconds of each, over the cases the campaign
+judged (``diagnostics.json``'s ``cpu_time_s``, or Snakemake's benchmark
 ``cpu_time`` with its tail, as ``benchmarks/tradeoff.py`` counts them).
 
 Usage::
@@ -29,7 +29,9 @@ def campaign_cost(workdir: Path) -> tuple[float, int]:
     """Total LIGGGHTS CPU seconds of a campaign's runs (as benchmarks/tradeoff.py counts them), and how many."""
     from tradeoff import _dem_cpu
 
-    cases = [p.parent.name for p in sorted((workdir / "results" / "fit_profile").glob("*/fit.json"))]
+    table = next((workdir / "results" / "judge_campaign").glob("*/cases.csv"))
+    with table.open(newline="") as handle:
+        cases = [row["case"] for row in csv.DictReader(handle)]
     return sum(_dem_cpu(workdir, case) for case in cases), len(cases)
 
 
