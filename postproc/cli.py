@@ -124,6 +124,15 @@ def build_parser() -> argparse.ArgumentParser:
     win.add_argument("--blocks", type=int, help="number of blocks for the standard errors (default: from the autocorrelation time)")
     prof.add_argument("-q", "--quiet", action="store_true", help="no summary line")
 
+    stress = sub.add_parser("stress", help="depth profiles with the contact stress of a drumflow run (output.contacts)")
+    stress.add_argument("rundir", type=Path, help="a drumflow run folder with scene.json and dumps/ (contacts on)")
+    stress.add_argument("-o", "--output", type=Path, required=True,
+                        help="STRESS.csv: the profile's columns, then the stress columns (the sidecar is STRESS.json)")
+    _add_settings(stress)
+    stress.add_argument("--reader", choices=READERS, default="auto",
+                        help="dump reader (default: binary for .bin, else mdanalysis)")
+    stress.add_argument("-q", "--quiet", action="store_true", help="no summary line")
+
     snap = sub.add_parser("snapshot", help="a PNG of one frame: grains coloured by speed, surface and strip")
     snap.add_argument("dumps", nargs="+", type=Path, help="dump files or directories of them")
     snap.add_argument("-o", "--output", type=Path, required=True, help="PICTURE.png")
@@ -248,6 +257,39 @@ def _profiles(args) -> int:
     return 0
 
 
+def _stress(args) -> int:
+    from postproc.stress import (
+        coarse_grain_stress,
+        density_from_scene,
+        friction_from_scene,
+        layout_from_scene,
+        write_stress_profile,
+    )
+
+    out = args.output
+    if out.suffix.lower() == ".json":
+        msg = f"-o {out}: give the CSV path; the sidecar .json is written beside it"
+        raise SettingsError(msg)
+    check_output_path(out)
+    check_output_path(out.with_suffix(".json"))
+    scene = args.rundir / "scene.json"
+    if not scene.is_file() or not (args.rundir / "dumps").is_dir():
+        msg = f"{args.rundir}: not a drumflow run folder (it needs scene.json and dumps/)"
+        raise SettingsError(msg)
+    layout = layout_from_scene(scene)
+    pair_friction, wall_friction = friction_from_scene(scene)
+    profile, stress = coarse_grain_stress([args.rundir / "dumps"], None, DrumGeometry.from_scene(scene),
+                                          density_si=density_from_scene(scene), settings=_settings(args),
+                                          reader=args.reader, layout=layout, pair_friction=pair_friction,
+                                          wall_friction=wall_friction)
+    csv_path, json_path = write_stress_profile(profile, stress, out)
+    if not args.quiet:
+        print(f"wrote {csv_path} ({profile.z.size} rows) and {json_path.name}: theta = {profile.theta_deg:.2f} deg,"
+              f" {stress.metadata['frames_used']} contact frames, momentum balance"
+              f" {stress.metadata['momentum_balance']}")
+    return 0
+
+
 def _snapshot(args) -> int:
     from postproc.snapshot import plot_snapshot
 
@@ -274,6 +316,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     if args.command == "profiles":
         return _profiles(args)
+    if args.command == "stress":
+        return _stress(args)
     return _snapshot(args)
 
 

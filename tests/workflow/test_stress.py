@@ -55,8 +55,8 @@ def planned_jobs(dry_run_log: str) -> list[dict]:
     for block in re.split(r"\n(?=\S)", dry_run_log):
         rule = re.match(r"(?:local)?rule (\w+):", block)
         if rule:
-            inputs = re.search(r"^\s+input: (.*)$", block, flags=re.M)
-            wildcards = re.search(r"^\s+wildcards: (.*)$", block, flags=re.M)
+            inputs = re.search(r"^\s+input: (.*)$", block, flags=re.MULTILINE)
+            wildcards = re.search(r"^\s+wildcards: (.*)$", block, flags=re.MULTILINE)
             jobs.append({"rule": rule[1], "input": inputs[1].split(", ") if inputs else [],
                          "wildcards": wildcards[1] if wildcards else ""})
     return jobs
@@ -121,6 +121,25 @@ def test_the_stress_profile_is_the_profile_with_the_stress_columns_appended(camp
     assert sidecar["stress"]["frames_used"] >= 4 and sidecar["stress"]["end_walls"] == "measured"
     assert (campaign["workdir"] / "logs" / "coarse_grain_stress" / f"{CONTACTS}.log").is_file()
     assert (results / "benchmarks" / "coarse_grain_stress" / f"{CONTACTS}.tsv").is_file()
+
+
+def test_python_dash_m_postproc_stress_gives_the_workflows_stress_profile(campaign, tmp_path):
+    import subprocess
+    import sys
+
+    results = campaign["workdir"] / "results"
+    settings = yaml.safe_load((CONFIG_DIR / "smoke.yaml").read_text())["coarse_grain"]
+    flags = [f"--{key.replace('_', '-')}={value}" for key, value in settings.items()]
+    out = tmp_path / "stress.csv"
+    run = subprocess.run([sys.executable, "-m", "postproc", "stress", str(results / "run_liggghts" / CONTACTS),
+                          "-o", str(out), *flags], capture_output=True, text=True, check=False)
+    assert run.returncode == 0, run.stderr
+    assert read_csv(out) == read_csv(results / "coarse_grain_stress" / CONTACTS / "profiles.csv")
+    # A run folder without contact lists is one line and writes nothing.
+    bad = subprocess.run([sys.executable, "-m", "postproc", "stress", str(tmp_path), "-o", str(tmp_path / "x.csv")],
+                         capture_output=True, text=True, check=False)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "not a drumflow run folder" in bad.stderr
+    assert not (tmp_path / "x.csv").exists()
 
 
 def test_comparison_csv_has_the_issues_columns_and_a_row_per_model(campaign):
