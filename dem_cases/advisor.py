@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from dem_cases import physics
 from dem_cases.errors import SceneError
 from dem_cases.regimes import estimate_cost
 from dem_cases.spec import Scene, parse_scene
@@ -111,16 +112,7 @@ class Advice:
     @property
     def overrides(self) -> dict:
         """The scene fields to set, as dotted names (a campaign's ``set``)."""
-        out = {}
-        for choice in self.choices:
-            field_name = ADVISABLE[choice.knob]
-            if choice.knob == "average_seconds":
-                out[field_name] = {"seconds": float(choice.value)}
-            elif choice.knob == "rolling_friction":
-                out[field_name] = None
-            else:
-                out[field_name] = choice.value
-        return out
+        return _overrides(self.choices)
 
     @property
     def extrapolated(self) -> bool:
@@ -198,13 +190,12 @@ def _scene_value(scene: Scene, knob: str):
     if knob == "rolling_friction":
         return scene.friction.rolling
     if knob == "average_seconds":
-        return scene.phases.average.to_seconds(scene.drum.omega * math.sqrt(9.81 / scene.grains.diameter_m))
+        return scene.phases.average.to_seconds(scene.drum.omega / physics.time_unit_si(scene.grains.diameter_m))
     raise KeyError(knob)
 
 
-def _table_value(knob: str, text: str):
-    if knob in ("contact_model",):
-        return text
+def _table_value(text: str):
+    """A table cell's value: a number where it reads as one (``0.12``), else the word (``hooke``)."""
     try:
         return float(text)
     except ValueError:
@@ -292,17 +283,16 @@ def advise(scene: Scene, tolerance: float, quantities: Sequence[str] = DEFAULT_Q
         for row in rows:
             if row["knob"] != knob or not math.isfinite(row["cpu_ratio"]):
                 continue
-            value = _table_value(knob, row["value"])
+            value = _table_value(row["value"])
+            shifts = _admissible(row, quantities, tolerance)
             if knob == "rolling_friction":
                 # The table measured turning it on; turning off the same value is the same shift, reversed.
                 if current is None or not math.isclose(current, float(value)):
                     continue
-                shifts = _admissible(row, quantities, tolerance)
                 choice_value, ratio = "off", 1.0 / row["cpu_ratio"]
             else:
                 if value == current:
                     continue
-                shifts = _admissible(row, quantities, tolerance)
                 choice_value = value
                 try:
                     trial = _apply(scene, {field_name: _override(knob, value)})
@@ -336,7 +326,7 @@ def advise(scene: Scene, tolerance: float, quantities: Sequence[str] = DEFAULT_Q
         combined = trial_bounds
     advice.combined = combined
     advised = _apply(scene, advice.overrides)
-    advice.scene_core_s = _estimated_core_s(scene, [])
+    advice.scene_core_s = base_cost
     advice.advised_core_s = _estimated_core_s(advised, advice.choices)
     advice.speedup = advice.scene_core_s / advice.advised_core_s
     return advice
