@@ -213,13 +213,18 @@ def _headers(args):
     return files, scan_dumps(files, columns)
 
 
-def _profiles(args) -> int:
-    out = args.output
+def _check_csv_and_sidecar(out: Path) -> None:
+    """Refuse `out` before any work unless it is a writable CSV path whose sidecar .json can sit beside it."""
     if out.suffix.lower() == ".json":
         msg = f"-o {out}: give the CSV path; the sidecar .json is written beside it"
         raise SettingsError(msg)
     check_output_path(out)
     check_output_path(out.with_suffix(".json"))
+
+
+def _profiles(args) -> int:
+    out = args.output
+    _check_csv_and_sidecar(out)
     settings = _settings(args)
     files, headers = _headers(args)
     geometry = _geometry(args, headers)
@@ -267,11 +272,7 @@ def _stress(args) -> int:
     )
 
     out = args.output
-    if out.suffix.lower() == ".json":
-        msg = f"-o {out}: give the CSV path; the sidecar .json is written beside it"
-        raise SettingsError(msg)
-    check_output_path(out)
-    check_output_path(out.with_suffix(".json"))
+    _check_csv_and_sidecar(out)
     scene = args.rundir / "scene.json"
     if not scene.is_file() or not (args.rundir / "dumps").is_dir():
         msg = f"{args.rundir}: not a drumflow run folder (it needs scene.json and dumps/)"
