@@ -27,12 +27,12 @@ sys.path.insert(0, str(ROOT / "benchmarks"))
 
 def campaign_cost(workdir: Path) -> tuple[float, int]:
     """Total LIGGGHTS CPU seconds of a campaign's runs (as benchmarks/tradeoff.py counts them), and how many."""
-    from tradeoff import _dem_cpu
+    from tradeoff import dem_cpu
 
     table = next((workdir / "results" / "judge_campaign").glob("*/cases.csv"))
     with table.open(newline="") as handle:
         cases = [row["case"] for row in csv.DictReader(handle)]
-    return sum(_dem_cpu(workdir, case) for case in cases), len(cases)
+    return sum(dem_cpu(workdir, case) for case in cases), len(cases)
 
 
 def verdicts(workdir: Path) -> dict:

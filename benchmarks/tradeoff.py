@@ -28,7 +28,7 @@ power.
 The cost ``cpu_s`` is per run: LIGGGHTS' CPU seconds (``diagnostics.json``'s
 ``cpu_time_s`` where the runner wrote it, else Snakemake's benchmark
 ``cpu_time``, scaled for the stretch after its last sample; see
-:func:`_dem_cpu`) plus the coarse-graining's wall seconds from its
+:func:`dem_cpu`) plus the coarse-graining's wall seconds from its
 benchmark file. For the
 averaging windows it is the run's cost apportioned by the steps a run that
 stopped at the window's end would take; for the kernels, the reference's
@@ -81,13 +81,6 @@ KNOB_OF_LABEL = {
 }
 """The tradeoff campaign's group labels: which knob each moves, and the scene field that holds its value."""
 
-REFERENCE_SETTINGS = {
-    "drum_radius": 20.0, "youngs_modulus_pa": 5.0e6, "restitution": 0.6, "end_walls": "rotating",
-    "rolling_friction": "off", "contact_model": "hertz", "timestep_fraction": 0.06, "mpi_ranks": 1,
-    "kernel": "heaviside 0.5", "average_seconds": 2.6,
-}
-"""The reference's value of every knob (the default scene at Omega = 0.02)."""
-
 KERNELS = {"heaviside 0.25": {"kernel_width": 0.25}, "heaviside 1": {"kernel_width": 1.0},
            "gaussian 0.5": {"kernel": "gaussian"}}
 """The coarse-graining kernels tried on the reference runs (name: settings changed)."""
@@ -119,7 +112,11 @@ def _benchmark(path: Path) -> dict:
     return {"s": float(row["s"]), "cpu_time": float(row["cpu_time"]) if row["cpu_time"] != "NA" else math.nan}
 
 
-def _dem_cpu(workdir: Path, case: str) -> float:
+def _diagnostics(workdir: Path, case: str) -> dict:
+    return json.loads((workdir / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
+
+
+def dem_cpu(workdir: Path, case: str, diagnostics: dict | None = None) -> float:
     """A run's LIGGGHTS CPU seconds: diagnostics' ``cpu_time_s``, or Snakemake's benchmark ``cpu_time``.
 
     Snakemake samples a job's processes every second for its first 30 s, then
@@ -129,7 +126,7 @@ def _dem_cpu(workdir: Path, case: str) -> float:
     it inflates (the decide campaign's 1,414-grain runs, the same work each,
     took 184-1,293 s of loop time for 159-206 s of CPU).
     """
-    diagnostics = json.loads((workdir / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
+    diagnostics = diagnostics if diagnostics is not None else _diagnostics(workdir, case)
     if diagnostics.get("cpu_time_s"):
         return float(diagnostics["cpu_time_s"])
     bench = _benchmark(workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv")
@@ -170,14 +167,14 @@ def collect_campaign(workdir: Path, knob_of_case) -> list[dict]:
     rows = []
     for fit_path in sorted((workdir / "results" / "fit_profile").glob("*/fit.json")):
         case = fit_path.parent.name
-        knob, value = knob_of_case(case, _scene(workdir, case))
+        scene, diagnostics = _scene(workdir, case), _diagnostics(workdir, case)
+        knob, value = knob_of_case(case, scene)
         bench = workdir / "results" / "benchmarks"
         run = _benchmark(bench / "run_liggghts" / f"{case}.tsv")
         post = _benchmark(bench / "coarse_grain_profiles" / f"{case}.tsv")
-        rows.append({"case": case, "knob": knob, "value": value, "seed": _scene(workdir, case)["scene"]["seed"],
-                     "cpu_s": _dem_cpu(workdir, case) + post["s"], "run_wall_s": run["s"],
-                     "liggghts_loop_s": json.loads((workdir / "results" / "run_liggghts" / case
-                                                    / "diagnostics.json").read_text())["liggghts_loop_time_s"],
+        rows.append({"case": case, "knob": knob, "value": value, "seed": scene["scene"]["seed"],
+                     "cpu_s": dem_cpu(workdir, case, diagnostics) + post["s"], "run_wall_s": run["s"],
+                     "liggghts_loop_s": diagnostics["liggghts_loop_time_s"],
                      "run_benchmark_cpu_time": run["cpu_time"], "coarse_grain_wall_s": post["s"],
                      **_quantities(json.loads(fit_path.read_text()))})
     return rows
@@ -222,7 +219,7 @@ def wall_rows(walls: Path) -> list[dict]:
         case = fit_path.parent.name
         scene = _scene(walls, case)
         rows.append({"case": case, "knob": "end_wall_geometry", "value": "mesh", "seed": scene["scene"]["seed"],
-                     "cpu_s": _dem_cpu(walls, case), **_quantities(json.loads(fit_path.read_text()))})
+                     "cpu_s": dem_cpu(walls, case), **_quantities(json.loads(fit_path.read_text()))})
     return rows
 
 
@@ -233,7 +230,7 @@ def kernel_rows(workdir: Path, reference_rows: list[dict]) -> list[dict]:
         for ref in reference_rows:
             rundir = workdir / "results" / "run_liggghts" / ref["case"]
             quantities, cpu = _coarse_grain_and_fit(rundir, {**BASE_SETTINGS, **change}, omega=0.02)
-            dem = _dem_cpu(workdir, ref["case"])
+            dem = dem_cpu(workdir, ref["case"])
             rows.append({"case": ref["case"], "knob": "kernel", "value": name, "seed": ref["seed"],
                          "cpu_s": dem + cpu, **quantities})
             print(f"kernel {name}: {ref['case']} gamma0 {quantities['gamma0']:.4f}", flush=True)
@@ -252,7 +249,7 @@ def window_rows(decide: Path) -> list[dict]:
         average_start = steps["fill"] + steps["transient"]
         first = next(i for i, step in enumerate(dumps) if step >= average_start)
         dump_s = derived["dump_every_steps"] * derived["timestep_si"]
-        run_cpu = _dem_cpu(decide, case)
+        run_cpu = dem_cpu(decide, case)
         for seconds in WINDOWS_S:
             frames = round(seconds / dump_s)
             settings = {**BASE_SETTINGS, "start_frame": first, "stop_frame": min(first + frames, len(dumps))}
@@ -311,9 +308,9 @@ def build_table(runs: list[dict], kernels: list[dict], windows: list[dict], wall
     """Every setting of every knob, each against its reference, in knob order."""
     reference = _group(runs, "reference", "reference")
     smooth = _group(runs, "end_walls", "frictionless")
-    settings = sorted({(r["knob"], str(r["value"])) for r in runs if r["knob"] != "reference"})
-    groups = [reference] + [_group(runs, k, next(r["value"] for r in runs if r["knob"] == k and str(r["value"]) == v))
-                            for k, v in settings]
+    settings = sorted({(r["knob"], r["value"]) for r in runs if r["knob"] != "reference"},
+                      key=lambda setting: (setting[0], str(setting[1])))
+    groups = [reference] + [_group(runs, knob, value) for knob, value in settings]
     pooled = {q: pooled_scatter([np.array([r[q] for r in g], dtype=float) for g in groups]) for q in QUANTITIES}
     table = [summarise(reference, reference, paired=False, reference_name="itself: 6 seeds", pooled=pooled,
                        note="the default scene at Omega = 0.02")]
