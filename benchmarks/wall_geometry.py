@@ -46,8 +46,9 @@ def smooth_scene(seed: int, end_walls: str = "frictionless"):
     data = load_scene(builtin_scene("default")).to_dict()
     data["drum"]["omega"] = 0.02
     data["drum"]["end_walls"] = end_walls
-    data["friction"]["particle_end_wall"] = 0.0 if end_walls == "rotating" else None
-    if data["friction"]["particle_end_wall"] is None:
+    if end_walls == "rotating":
+        data["friction"]["particle_end_wall"] = 0.0
+    else:
         del data["friction"]["particle_end_wall"]
     data["seed"] = seed
     return parse_scene(data, source=f"smooth seed {seed}")

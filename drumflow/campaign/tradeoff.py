@@ -45,7 +45,7 @@ from scipy import stats
 
 from drumflow.campaign.statistics import CONFIDENCE, verdict_from_bounds
 
-__all__ = ["MIN_SEEDS", "POWER", "Shift", "compare_to_reference", "error_law", "pooled_scatter",
+__all__ = ["MIN_SEEDS", "POWER", "ErrorLaw", "Shift", "compare_to_reference", "error_law", "pooled_scatter",
            "tolerance_verdict"]
 
 MIN_SEEDS = 5
