@@ -263,13 +263,7 @@ def _profiles(args) -> int:
 
 
 def _stress(args) -> int:
-    from postproc.stress import (
-        coarse_grain_stress,
-        density_from_scene,
-        friction_from_scene,
-        layout_from_scene,
-        write_stress_profile,
-    )
+    from postproc.stress import coarse_grain_run_stress, write_stress_profile
 
     out = args.output
     _check_csv_and_sidecar(out)
@@ -277,12 +271,7 @@ def _stress(args) -> int:
     if not scene.is_file() or not (args.rundir / "dumps").is_dir():
         msg = f"{args.rundir}: not a drumflow run folder (it needs scene.json and dumps/)"
         raise SettingsError(msg)
-    layout = layout_from_scene(scene)
-    pair_friction, wall_friction = friction_from_scene(scene)
-    profile, stress = coarse_grain_stress([args.rundir / "dumps"], None, DrumGeometry.from_scene(scene),
-                                          density_si=density_from_scene(scene), settings=_settings(args),
-                                          reader=args.reader, layout=layout, pair_friction=pair_friction,
-                                          wall_friction=wall_friction)
+    profile, stress = coarse_grain_run_stress(scene, args.rundir / "dumps", _settings(args), reader=args.reader)
     csv_path, json_path = write_stress_profile(profile, stress, out)
     if not args.quiet:
         print(f"wrote {csv_path} ({profile.z.size} rows) and {json_path.name}: theta = {profile.theta_deg:.2f} deg,"

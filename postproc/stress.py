@@ -118,6 +118,7 @@ __all__ = [
     "StressError",
     "StressProfile",
     "branch_weights",
+    "coarse_grain_run_stress",
     "coarse_grain_stress",
     "coarse_grain_stress_frames",
     "contact_stress",
@@ -934,3 +935,21 @@ def layout_from_scene(scene_json: str | Path) -> dict:
     if layout is None:
         raise StressError(f"{scene_json}: the run dumped no contacts; render it with output.contacts: true")
     return layout
+
+
+def coarse_grain_run_stress(scene_json: str | Path, dumps: str | Path, settings: ProfileSettings | None = None,
+                            reader: str = "auto") -> tuple[DepthProfile, StressProfile]:
+    """:func:`coarse_grain_stress` of a drumflow run: geometry, density, friction and contact lists from its ``scene.json``.
+
+    What the workflow's ``coarse_grain_stress`` rule and ``python -m postproc stress`` both run.
+
+    Raises
+    ------
+    StressError
+        If the scene was rendered without ``output.contacts`` or lacks the density or friction.
+    """
+    pair_friction, wall_friction = friction_from_scene(scene_json)
+    return coarse_grain_stress([dumps], None, DrumGeometry.from_scene(scene_json),
+                               density_si=density_from_scene(scene_json), settings=settings, reader=reader,
+                               layout=layout_from_scene(scene_json), pair_friction=pair_friction,
+                               wall_friction=wall_friction)
