@@ -53,12 +53,19 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from drumflow.campaign.statistics import verdict_from_bounds
 from drumflow.campaign.tradeoff import compare_to_reference, error_law, pooled_scatter
+
+CAMPAIGN_CONFIG = yaml.safe_load((ROOT / "benchmarks" / "tradeoff.yaml").read_text())
+BASE_SETTINGS = CAMPAIGN_CONFIG["coarse_grain"]
+"""The tradeoff campaign's coarse_grain block, which every re-analysis starts from."""
+FIT_SETTINGS = CAMPAIGN_CONFIG["fit"]
+"""Its fit block (form, wall_margin)."""
 
 QUANTITIES = {"gamma0": "gamma0", "lam": "lam", "theta_deg": "theta", "decay_length": "decay"}
 """Each fitted quantity and the short name of its shift columns."""
@@ -204,12 +211,10 @@ def _coarse_grain_and_fit(rundir: Path, settings: dict, omega: float) -> tuple[d
     with tempfile.TemporaryDirectory() as folder:
         path = Path(folder) / "profiles.csv"
         profile.write(path)
-        record = fit_profile_file(path, omega=omega, form="asymptotic", wall_margin=1.5)
+        record = fit_profile_file(path, omega=omega, **FIT_SETTINGS)
     return _quantities(record), time.process_time() - start
 
 
-BASE_SETTINGS = {"strip_half_width": 3.0, "kernel": "heaviside", "kernel_width": 0.5, "z_top": 0.0}
-"""The tradeoff campaign's coarse_grain block (benchmarks/tradeoff.yaml)."""
 
 
 def wall_rows(walls: Path) -> list[dict]:

@@ -27,6 +27,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "benchmarks"))
+
+from tradeoff import BASE_SETTINGS, FIT_SETTINGS
 
 from dem_cases.deck import render_deck
 from dem_cases.runner import run_case
@@ -37,8 +40,6 @@ from postproc.geometry import DrumGeometry
 from postproc.profiles import ProfileSettings, coarse_grain_dumps
 
 SEEDS = (1, 2, 3, 4, 5)
-SETTINGS = {"strip_half_width": 3.0, "kernel": "heaviside", "kernel_width": 0.5, "z_top": 0.0}
-"""benchmarks/tradeoff.yaml's coarse_grain block."""
 
 
 def smooth_scene(seed: int, end_walls: str = "frictionless"):
@@ -93,9 +94,9 @@ def main(argv=None) -> int:
         scene_dir.mkdir(parents=True, exist_ok=True)
         shutil.copy(rundir / "scene.json", scene_dir / "scene.json")
         profile = coarse_grain_dumps([rundir / "dumps"], DrumGeometry.from_scene(rundir / "scene.json"),
-                                     ProfileSettings(**SETTINGS))
+                                     ProfileSettings(**BASE_SETTINGS))
         profile.write(rundir / "profiles.csv")
-        record = fit_profile_file(rundir / "profiles.csv", omega=0.02, form="asymptotic", wall_margin=1.5)
+        record = fit_profile_file(rundir / "profiles.csv", omega=0.02, **FIT_SETTINGS)
         write_json(fit_path, record)
         print(f"{case}: gamma0 {record['fit']['gamma0']:.4f}, theta {record['theta_deg']:.2f} deg", flush=True)
     print(json.dumps({"runs": len(SEEDS), "folder": str(args.output)}))
