@@ -15,9 +15,16 @@ advise SCENE.yaml --tolerance T [--quantities gamma0,theta,decay_length] [--tabl
     against the scene as given (:mod:`dem_cases.advisor`). It says where
     the scene lies outside what was measured; with ``--strict`` it refuses
     such a scene.
-run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR]
+run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR] [--from-fill FILLDIR]
     Run (or resume) the case and write ``diagnostics.json``; with
-    ``--workdir``, copy the rendered case to DIR and run it there.
+    ``--workdir``, copy the rendered case to DIR and run it there; with
+    ``--from-fill``, start it from the finished fill in FILLDIR, which must
+    have the case's fill key (:func:`dem_cases.fills.branch_from_fill`; a
+    case already past its fill is left to resume on its own).
+fill RUNDIR [--np N] [--force]
+    Run only the fill of a rendered case, at rest up to its restart, and
+    write ``fill.json`` (:func:`dem_cases.fills.run_fill`): the cases with
+    its fill key can then start from it with ``run --from-fill``.
 """
 
 import argparse
@@ -29,6 +36,7 @@ from pathlib import Path
 
 from dem_cases.advisor import DEFAULT_QUANTITIES, TABLE, AdviceError, advise
 from dem_cases.deck import DUMP_PATTERN, render_deck, stage_run_folder
+from dem_cases.fills import branch_from_fill, run_fill
 from dem_cases.regimes import estimate_cost, predict_regime
 from dem_cases.runner import run_case, run_lock
 from dem_cases.schedule import plan_schedule
@@ -80,6 +88,15 @@ def build_parser() -> ArgumentParser:
                      help="start from step 0, discarding restarts and a finished run")
     run.add_argument("--workdir", type=Path, metavar="DIR",
                      help="run in DIR, a copy of RUNDIR (kept if it already holds the same deck)")
+    run.add_argument("--from-fill", type=Path, metavar="FILLDIR",
+                     help="start from the finished fill in FILLDIR (made by 'fill'; the same fill key)")
+
+    fill = commands.add_parser("fill", help="run only the fill of a rendered case, to share it")
+    fill.add_argument("rundir", type=Path, help="run folder made by 'render'")
+    fill.add_argument("--np", type=_positive_int, default=1, metavar="N",
+                      help="MPI processes (mpirun -np N); default 1")
+    fill.add_argument("--force", action="store_true",
+                      help="run even if the time step exceeds the Rayleigh or Hertz bound")
     return parser
 
 
@@ -138,7 +155,10 @@ def check_scene(path: Path, stream=None) -> dict:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "from_fill", None) is not None and args.fresh:
+        parser.error("--fresh starts from step 0 and --from-fill from the fill's restart; give one of them")
     if args.command == "check":
         check_scene(args.scene)
     elif args.command == "advise":
@@ -155,11 +175,19 @@ def main(argv: Sequence[str] | None = None) -> int:
         path = render_deck(scene, args.output, dump_format=args.dump_format)
         print(f"rendered {args.scene} into {args.output} ({path.name})")
     elif args.command == "run":
-        # Lock the folder to run in before staging into it: staging clears another deck's run state.
-        staging = run_lock(args.workdir, create=True) if args.workdir is not None else contextlib.nullcontext()
+        # Lock the folder to run in before staging into it: staging clears another deck's run state,
+        # and branching from a fill replaces its logs and restarts.
+        if args.workdir is not None:
+            staging = run_lock(args.workdir, create=True)
+        elif args.from_fill is not None:
+            staging = run_lock(args.rundir)
+        else:
+            staging = contextlib.nullcontext()
         with staging:
             if args.workdir is not None:
                 args.rundir = stage_run_folder(args.rundir, args.workdir)
+            if args.from_fill is not None:
+                branch_from_fill(args.from_fill, args.rundir, progress_stream=sys.stderr)
             diagnostics = run_case(args.rundir, nprocs=args.np, force=args.force, fresh=args.fresh)
         print(
             f"{args.rundir}: {diagnostics['steps_done']} steps, {diagnostics['atoms']} grains,"
@@ -167,6 +195,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             f" (requested {diagnostics['fill_fraction_requested']}),"
             f" theta {diagnostics['theta_deg']:.1f} deg;"
             f" dumps in {args.rundir / 'dumps'}, diagnostics in {args.rundir / 'diagnostics.json'}"
+        )
+    elif args.command == "fill":
+        record = run_fill(args.rundir, nprocs=args.np, force=args.force)
+        print(
+            f"{args.rundir}: filled to step {record['step']}, {record['atoms']} grains,"
+            f" fill {record['fill_fraction_settled']:.3f} (requested {record['fill_fraction_requested']}),"
+            f" {record['cpu_time_s']:.1f} CPU s; fill key {record['fill_key']}, marker in {args.rundir / 'fill.json'}"
         )
     return 0
 

@@ -464,8 +464,11 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         ``docs/dem.md``. With ``output.contacts`` it also holds
         ``contact_dumps``: ``start_step``, ``every_steps`` and, per list
         (``pair``, and ``wall`` with rotating end walls),
-        :meth:`ContactDump.to_dict` (``docs/stress.md``).
+        :meth:`ContactDump.to_dict` (``docs/stress.md``). ``fill_key`` is
+        :func:`dem_cases.fills.fill_key`: cases with one key can share a fill.
     """
+    from dem_cases.fills import fill_key  # fills imports this module, and the runner that imports it too
+
     d = scene.grains.diameter_m
     times = scene.contact_times
     geometry = _Geometry(scene)
@@ -509,6 +512,7 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         "liggghts_seeds": list(liggghts_seeds(scene.seed)),
         "liggghts_version": liggghts_version(),
         "drumflow_version": drumflow_base.__version__,
+        "fill_key": fill_key(scene, schedule),
     }
     if scene.writes_contacts:
         derived["contact_dumps"] = {
@@ -519,8 +523,11 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
     return derived
 
 
-RUN_STATE = ("dumps", "restart", "diagnostics.json", "log.liggghts*")
-"""What a run leaves in its folder; rendering anew removes it, since it belongs to the old deck."""
+RUN_STATE = ("dumps", "restart", "diagnostics.json", "log.liggghts*", "in.fill", "fill.json", "fill_source.json")
+"""What a run leaves in its folder; rendering anew removes it, since it belongs to the old deck.
+
+``in.fill``, ``fill.json`` and ``fill_source.json`` are those of a shared fill (:mod:`dem_cases.fills`).
+"""
 
 
 def _clear_run_state(rundir: Path) -> None:

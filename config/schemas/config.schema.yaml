@@ -100,6 +100,16 @@ properties:
         type: integer
         minimum: 1
         default: 3000
+      share_fills:
+        description: >
+          fill once for the cases that share their grains, drum and fill (the
+          fill key of dem_cases.fills: any Omega, transient or averaging) and
+          start each of them from that fill's restart (rule fill_drum); a
+          branched case is another realisation of the case, statistically
+          equivalent but not bit for bit the one run from step 0. false: every
+          case fills its own drum
+        type: boolean
+        default: true
 
   coarse_grain:
     description: postproc.profiles.ProfileSettings (lengths in grain diameters)

@@ -8,7 +8,8 @@
 # are its ranks). Set the ranks per case here, or on the command line with
 # --set-threads run_liggghts=N. The runtime each run_liggghts job asks for is
 # estimated from its particle-steps (workflow/rules/common.smk), so a bigger
-# drum asks for more time. The cheap per-case and campaign rules run on the
+# drum asks for more time. A fill that several cases share (fill_drum,
+# dem.share_fills) is a LIGGGHTS job of its own, sized the same way. The cheap per-case and campaign rules run on the
 # submitting host (localrules in workflow/rules/common.smk).
 executor: slurm
 jobs: 50
@@ -20,9 +21,12 @@ default-resources:
   runtime: 30
 set-threads:
   run_liggghts: 8
+  fill_drum: 8
   coarse_grain_profiles: 1
 set-resources:
   run_liggghts:
+    mem_mb: 8000
+  fill_drum:
     mem_mb: 8000
   coarse_grain_profiles:
     mem_mb: 16000

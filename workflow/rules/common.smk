@@ -8,6 +8,7 @@ import re
 
 from snakemake.exceptions import WorkflowError
 
+from dem_cases.fills import group_by_fill
 from dem_cases.schedule import plan_schedule
 from drumflow.campaign.cases import check_campaign_config
 from drumflow.campaign.judge import scene_family
@@ -23,9 +24,23 @@ CASES = CHECKED["cases"]
 CAMPAIGN = config["campaign"]["name"]
 VARIANTS = sorted(config.get("analysis_variants", {}))
 
+FILLS = (
+    group_by_fill({name: case.scene for name, case in CASES.items()})
+    if config["dem"]["share_fills"]
+    else {}
+)
+"""The shared fills (dem.share_fills): each named after its first case, to the cases that branch from it.
+
+Cases whose scenes share a fill key (dem_cases.fills.fill_key: the same
+grains, drum and fill, at any Omega, transient or averaging) fill once; a
+case alone with its key fills the drum in its own run, as without sharing.
+"""
+CASE_FILL = {case: fill for fill, cases in FILLS.items() for case in cases}
+
 
 wildcard_constraints:
     case="|".join(re.escape(name) for name in CASES),
+    fill="|".join(re.escape(name) for name in FILLS) or "no-fill",
     campaign=re.escape(CAMPAIGN),
     variant="|".join(re.escape(name) for name in VARIANTS) or "no-variant",
 
@@ -106,6 +121,32 @@ def liggghts_ranks(wildcards):
     """
     count = plan_schedule(CASES[wildcards.case].scene).insertion.particle_count
     return max(1, math.ceil(count / config["dem"]["grains_per_rank"]))
+
+
+def case_fill(wildcards):
+    """The fill.json of the shared fill a case branches from; none for a case that fills the drum itself."""
+    fill = CASE_FILL.get(wildcards.case)
+    return [] if fill is None else expand(rules.fill_drum.output.fill, fill=fill)[0]
+
+
+def fill_scene(wildcards):
+    """The rendered case a shared fill runs: its first case's scene.json (any case of the group would do)."""
+    return expand(rules.render_deck.output.scene, case=FILLS[wildcards.fill][0])[0]
+
+
+def fill_ranks(wildcards):
+    """MPI ranks of a shared fill: those of its cases (liggghts_ranks)."""
+    scene = CASES[FILLS[wildcards.fill][0]].scene
+    count = plan_schedule(scene).insertion.particle_count
+    return max(1, math.ceil(count / config["dem"]["grains_per_rank"]))
+
+
+def fill_minutes(wildcards, threads):
+    """Wall minutes a cluster job of a shared fill asks for: twice the estimate from its particle-steps."""
+    schedule = plan_schedule(CASES[FILLS[wildcards.fill][0]].scene)
+    particle_steps = schedule.insertion.particle_count * schedule.fill
+    rate = config["dem"]["particle_steps_per_core_second"] * threads
+    return 10 + math.ceil(2.0 * particle_steps / rate / 60.0)
 
 
 def liggghts_minutes(wildcards, threads):

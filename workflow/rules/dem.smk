@@ -1,4 +1,5 @@
-# DEM: render each case's LIGGGHTS deck, then run it (resumably) on MPI ranks.
+# DEM: render each case's LIGGGHTS deck, fill the drums that cases share, then run
+# each case (resumably, from its shared fill if it has one) on MPI ranks.
 
 
 rule render_deck:
@@ -21,6 +22,27 @@ rule render_deck:
         "../scripts/render_deck.py"
 
 
+# One LIGGGHTS run of the fill alone, at rest up to its restart, for the cases
+# that share its fill key (FILLS in common.smk, dem.share_fills); each of them
+# then branches from its restart (dem_cases.fills). As for run_liggghts below,
+# only the completion marker fill.json is declared: never restart/.
+rule fill_drum:
+    input:
+        scene=fill_scene,
+    output:
+        fill="results/fill_drum/{fill}/fill.json",
+    log:
+        "logs/fill_drum/{fill}.log",
+    benchmark:
+        "results/benchmarks/fill_drum/{fill}.tsv"
+    threads: fill_ranks
+    resources:
+        mem_mb=2000,
+        runtime=fill_minutes,
+    script:
+        "../scripts/fill_drum.py"
+
+
 # Only diagnostics.json (the runner's completion marker) is declared. Snakemake
 # deletes a job's declared outputs before it runs the job again, and the
 # dumps/ and restart/ folders beside it must survive a kill: run again, the
@@ -32,6 +54,7 @@ rule render_deck:
 rule run_liggghts:
     input:
         scene=rules.render_deck.output.scene,
+        fill=case_fill,
     output:
         diagnostics="results/run_liggghts/{case}/diagnostics.json",
     log:

@@ -102,6 +102,8 @@ rule tabulate_cost:
         coarse_grain_stress=expand(
             rules.coarse_grain_stress.benchmark, case=CONTACT_CASES
         ),
+        # Each shared fill once: the runs that branch from it do not count it.
+        fill_drum=expand(rules.fill_drum.benchmark, fill=sorted(FILLS)),
         judge_campaign=rules.judge_campaign.benchmark,
         rank_rivals=rules.rank_rivals.benchmark if CONTACT_CASES else [],
     output:
@@ -121,6 +123,7 @@ rule tabulate_cost:
         cases={
             **{step: sorted(CASES) for step in BENCHMARKED_PER_CASE},
             "coarse_grain_stress": CONTACT_CASES,
+            "fill_drum": sorted(FILLS),
         },
     script:
         "../scripts/tabulate_cost.py"

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from dem_cases.deck import stage_run_folder
+from dem_cases.fills import branch_from_fill
 from dem_cases.runner import run_case
 
 
@@ -25,4 +26,6 @@ class Tee:
 
 with open(snakemake.log[0], "a") as log:
     run_dir = stage_run_folder(Path(snakemake.input.scene).parent, Path(snakemake.output.diagnostics).parent)
+    if snakemake.input.get("fill"):  # a case that shares its fill (dem.share_fills) starts from its restart
+        branch_from_fill(Path(snakemake.input.fill).parent, run_dir, progress_stream=Tee(sys.stderr, log))
     run_case(run_dir, nprocs=snakemake.threads, progress_stream=Tee(sys.stderr, log))
