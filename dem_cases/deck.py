@@ -466,6 +466,10 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         (``pair``, and ``wall`` with rotating end walls),
         :meth:`ContactDump.to_dict` (``docs/stress.md``). ``fill_key`` is
         :func:`dem_cases.fills.fill_key`: cases with one key can share a fill.
+        With ``phases.average.until_error`` it holds ``stop_check``: the
+        relative errors asked for (``until_error``), the steps between
+        checks (``every_steps``), the first check and the last step, where
+        averaging ends if the errors are never met.
     """
     from dem_cases.fills import fill_key  # fills imports this module, and the runner that imports it too
 
@@ -514,6 +518,13 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         "drumflow_version": drumflow_base.__version__,
         "fill_key": fill_key(scene, schedule),
     }
+    if scene.phases.average.stops_early:
+        derived["stop_check"] = {
+            "until_error": dict(scene.phases.average.until_error),
+            "every_steps": schedule.check_every,
+            "first_step": schedule.check_steps()[0],
+            "last_step": schedule.total,
+        }
     if scene.writes_contacts:
         derived["contact_dumps"] = {
             "start_step": schedule.fill + schedule.transient,

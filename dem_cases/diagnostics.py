@@ -294,7 +294,7 @@ def predicted_flow_regime(scene: dict) -> dict:
 
 def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
                         resumed_from: list[int], wall_time_s: float, nprocs: int,
-                        cpu_time_s: float | None = None) -> dict:
+                        cpu_time_s: float | None = None, end_step: int | None = None) -> dict:
     """Diagnostics of a run: time series and steady-state scalars.
 
     Parameters
@@ -314,6 +314,9 @@ def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
     cpu_time_s : float, optional
         CPU seconds of the last attempt's LIGGGHTS processes, all ranks
         (written as ``cpu_time_s``; None when not measured).
+    end_step : int, optional
+        The step the run ended at (``steps_done``), when it stopped before
+        its last step at the errors asked for; default the last thermo step.
 
     Returns
     -------
@@ -391,7 +394,7 @@ def compute_diagnostics(data: dict, rows: list[ThermoRow], loops: list[Loop], *,
         "wall_time_s": wall_time_s,
         "cpu_time_s": cpu_time_s,
         "nprocs": nprocs,
-        "steps_done": rows[-1].step,
+        "steps_done": rows[-1].step if end_step is None else end_step,
         "steps_total": steps["total"],
         "resumed_from": resumed_from,
         "units": {

@@ -30,6 +30,17 @@ killed run never leaves a stale lock behind.
 Each attempt writes ``log.liggghts``; the log of an earlier, interrupted
 attempt is kept as ``log.liggghts.1``, ``.2`` and so on, and the diagnostics
 read them all.
+
+A scene whose averaging asks for errors (``phases.average.until_error``)
+is checked as it runs: at each step of ``derived.stop_check`` the runner
+calls the `stop_check` it was given (the workflow passes
+:class:`drumflow.campaign.stopping.ErrorTarget`, which coarse-grains and
+fits the frames so far; this package cannot, see the import contracts).
+When the check says the errors are met, the runner stops LIGGGHTS, removes
+the frames and restarts after that step, and the run ends there:
+``diagnostics.json`` says so in ``average_stop``, and its ``steps_done`` is
+that step. Reaching ``max`` first, it warns with the errors it measured.
+Without a `stop_check` such a run averages for its ``max``.
 """
 
 import contextlib
@@ -49,6 +60,7 @@ import subprocess
 import sys
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from dem_cases import physics
@@ -68,6 +80,30 @@ BLOWUP_FACTOR = 100.0
 """A kinetic energy this many times that of every grain moving at the impact speed is a blow-up."""
 
 _RESTART = re.compile(r"drum\.(\d+)\.restart$")
+
+
+@dataclass(frozen=True)
+class StopDecision:
+    """What a check of a run's errors found (see :data:`StopCheck`).
+
+    Attributes
+    ----------
+    stop : bool
+        The errors asked for are met: averaging may end here.
+    summary : dict
+        JSON-ready: what the check measured (each error, whether the
+        profile is steady), for ``diagnostics.json``.
+    reason : str
+        One line: why the run goes on, or that it may stop.
+    """
+
+    stop: bool
+    reason: str
+    summary: dict = field(default_factory=dict)
+
+
+StopCheck = Callable[[Path, int], StopDecision]
+"""Called with the run folder and a step: may the run stop averaging at that step, every frame up to it written?"""
 
 
 def read_run_folder(rundir: str | Path) -> dict:
@@ -220,9 +256,15 @@ def finished_run(rundir: Path, data: dict) -> tuple[dict | None, str | None]:
             f"{path}: that run lost grains ({atoms} of the {expected} inserted, atoms_constant {constant});"
             " run with --fresh to start again from step 0"
         )
-    if done != total:
+    if done != end_step(diagnostics, total):
         return None, f"{path.name} says step {done} of {total} was the last"
     return diagnostics, None
+
+
+def end_step(diagnostics: dict, total: int) -> int:
+    """The last step of a run: its deck's, or the step where it stopped at the errors asked for."""
+    stop = diagnostics.get("average_stop") or {}
+    return int(stop["step"]) if stop.get("stopped") else total
 
 
 def deck_timestep_si(rundir: Path) -> float:
@@ -380,11 +422,11 @@ def _binary_dump_whole(path: Path, natoms: int) -> bool:
     return position == size and values == natoms * size_one
 
 
-def broken_dumps(rundir: Path, derived: dict) -> list[str]:
+def broken_dumps(rundir: Path, derived: dict, end: int | None = None) -> list[str]:
     """The frames of a finished run that are missing or not whole, by file name.
 
-    Every frame from the end of the fill to the last step must be there
-    and hold every grain: a text frame its 9 header lines and one line per
+    Every frame from the end of the fill to the last step (`end`, default
+    the deck's) must be there and hold every grain: a text frame its 9 header lines and one line per
     grain, a binary frame its chunks to the last byte. Only the structure
     is checked, not the numbers; :mod:`postproc` reads them.
     """
@@ -397,7 +439,8 @@ def broken_dumps(rundir: Path, derived: dict) -> list[str]:
         if digits.isdigit():
             present[int(digits)] = path
     broken = []
-    for step in range(steps["fill"], steps["total"] + 1, derived["dump_every_steps"]):
+    last = steps["total"] if end is None else end
+    for step in range(steps["fill"], last + 1, derived["dump_every_steps"]):
         path = present.get(step)
         if path is None:
             broken.append(f"the frame of step {step} (missing)")
@@ -489,14 +532,48 @@ class Progress:
             self.stream.flush()
 
 
+@dataclass
+class _Checks:
+    """The error checks of one attempt: where they fall, what they found, and where the run stopped."""
+
+    steps: list[int]
+    check: StopCheck | None
+    total: int
+    done: list[dict] = field(default_factory=list)
+    stopped_at: int | None = None
+    last: StopDecision | None = None
+    cpu_s: float = 0.0
+
+    def due(self, step: int) -> int | None:
+        """The check step that the thermo line at `step` makes due (its frame is written), if any."""
+        if self.check is None or not self.steps or step < self.steps[0]:
+            return None
+        due = self.steps.pop(0)
+        while self.steps and self.steps[0] <= step:  # a coarse thermo interval: skip to the newest
+            due = self.steps.pop(0)
+        return due
+
+    def run(self, rundir: Path, step: int, log: Callable[[str], None]) -> bool:
+        started = time.process_time()
+        decision = self.check(rundir, step)
+        self.cpu_s += time.process_time() - started
+        self.last = decision
+        self.done.append({"step": step, "stop": decision.stop, "reason": decision.reason, **decision.summary})
+        log(f"{rundir.name}: check at step {step}: {decision.reason}")
+        if decision.stop:
+            self.stopped_at = step
+        return decision.stop
+
+
 def _stream_run(command: list[str], rundir: Path, ke_limit: float, progress: Progress,
-                log: Callable[[str], None]) -> tuple[int, LogParser, str | None]:
+                log: Callable[[str], None], checks: _Checks | None = None) -> tuple[int, LogParser, str | None]:
     """Run LIGGGHTS, watching its output.
 
     Returns the exit code, the parsed output, and why the runner stopped the
     run early (a kinetic-energy blow-up or lost grains), if it did. Each
     distinct warning is passed to `log` once; errors are left to the caller's
-    message.
+    message. With `checks`, each check step is checked once its thermo line
+    is out, and a check that says stop ends LIGGGHTS (``checks.stopped_at``).
     """
     parser = LogParser()
     stopped = None
@@ -523,6 +600,10 @@ def _stream_run(command: list[str], rundir: Path, ke_limit: float, progress: Pro
                                    f" > {ke_limit:.4g} J")
                     if stopped:
                         _terminate(process)
+                        break
+                    due = checks.due(row.step) if checks is not None else None
+                    if due is not None and checks.run(rundir, due, log) and row.step < checks.total:
+                        _terminate(process)  # the errors are met: the rest of the averaging is not needed
                         break
                 elif line.startswith("WARNING"):  # errors go into the RunError message
                     key = re.sub(r"[-+]?\d[\d.e+-]*", "#", line.strip())
@@ -556,7 +637,7 @@ def _prune_restarts(rundir: Path) -> None:
 
 
 def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh: bool = False,
-             progress_stream=sys.stderr) -> dict:
+             progress_stream=sys.stderr, stop_check: StopCheck | None = None) -> dict:
     """Run, or resume, the LIGGGHTS case in `rundir` and write ``diagnostics.json``.
 
     Parameters
@@ -574,6 +655,11 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
         resumable run, or the diagnostics of another deck.
     progress_stream : file-like
         Where progress and LIGGGHTS warnings go.
+    stop_check : callable, optional
+        For a scene with ``phases.average.until_error``: called at each
+        check step (:data:`StopCheck`); the run ends at the first step it
+        says stop. Without it such a run averages for its ``max``. Ignored
+        for a fixed averaging span.
 
     Returns
     -------
@@ -593,13 +679,16 @@ def run_case(rundir: str | Path, *, nprocs: int = 1, force: bool = False, fresh:
     rundir = Path(rundir)
     data = read_run_folder(rundir)
     with run_lock(rundir):
-        return _run_locked(rundir, data, nprocs=nprocs, force=force, fresh=fresh, progress_stream=progress_stream)
+        return _run_locked(rundir, data, nprocs=nprocs, force=force, fresh=fresh, progress_stream=progress_stream,
+                           stop_check=stop_check)
 
 
-def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bool, progress_stream) -> dict:
+def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bool, progress_stream,
+                stop_check: StopCheck | None) -> dict:
     """The body of :func:`run_case`, under the run folder's lock."""
     derived = data["derived"]
     total = derived["steps"]["total"]
+    target = derived.get("stop_check")
     diagnostics_path = rundir / DIAGNOSTICS_NAME
     if not fresh:
         finished, unfinished = finished_run(rundir, data)
@@ -637,13 +726,26 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
 
     if restart is not None:
         log(f"{rundir.name}: resuming from step {restart[0]} of {total} ({restart[1].name})")
+    first = restart[0] if restart is not None else 0
+    checks = None
+    if target is not None:
+        steps = [step for step in _check_steps(target) if step > first]
+        checks = _Checks(steps, stop_check, total)
+        if stop_check is None:
+            log(f"{rundir.name}: note: this run checks no errors (no stop check given): it averages for its max")
     if restart is not None and restart[0] >= total:
         returncode, parsed, stopped, wall_time, cpu_time = 0, LogParser(), None, 0.0, 0.0  # every step was done
     else:
         returncode, parsed, stopped, wall_time, cpu_time = _attempt(rundir, deck, nprocs, force, derived,
-                                                          progress_stream, log)
+                                                          progress_stream, log, checks)
     if stopped is not None:
         raise RunError(f"{rundir}: {stopped}")
+    end = total
+    if checks is not None and checks.stopped_at is not None and checks.stopped_at < total:
+        end = checks.stopped_at
+        _remove_after(rundir, derived, end)
+        returncode = 0  # the runner ended LIGGGHTS itself
+        parsed.rows = [row for row in parsed.rows if row.step <= end]
     if parsed.errors or returncode != 0:
         line = parsed.errors[0] if parsed.errors else f"liggghts exited with status {returncode}"
         raise RunError(f"{rundir}: LIGGGHTS failed: {line}")
@@ -660,7 +762,8 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
             " make room and run again"
         )
     rows, loops, starts = merged_rows(previous_logs(rundir))
-    if not rows or rows[-1].step != total:
+    rows = [row for row in rows if row.step <= end]
+    if not rows or rows[-1].step < end - (derived["schedule"]["thermo_every"] if end < total else 0):
         reached = rows[-1].step if rows else 0
         raise RunError(f"{rundir}: the run stopped at step {reached} of {total}")
     expected = derived["particle_count"]
@@ -670,7 +773,7 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
             f"{rundir}: {short[0].atoms} of {expected} grains in the drum at step {short[0].step};"
             " the fill phase ended before every batch was inserted, or grains were lost"
         )
-    broken = broken_dumps(rundir, derived)
+    broken = broken_dumps(rundir, derived, end)
     if broken:
         raise RunError(
             f"{rundir}: {len(broken)} dump frame(s) missing or not whole, the first {broken[0]}"
@@ -678,13 +781,53 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
         )
     _prune_restarts(rundir)
     diagnostics = compute_diagnostics(data, rows, loops, resumed_from=starts[1:],
-                                      wall_time_s=wall_time, nprocs=nprocs, cpu_time_s=cpu_time)
+                                      wall_time_s=wall_time, nprocs=nprocs, cpu_time_s=cpu_time, end_step=end)
+    if checks is not None:
+        diagnostics["average_stop"] = _average_stop(derived, checks, end)
     diagnostics["deck_sha256"] = deck_fingerprint(rundir)
     write_json(diagnostics_path, diagnostics)
     advice = fill_advice(diagnostics)
     if advice:
         log(f"{rundir.name}: warning: {advice}")
+    if checks is not None and checks.check is not None and not diagnostics["average_stop"]["met"]:
+        last = checks.last.reason if checks.last is not None else "no check ran"
+        log(f"{rundir.name}: warning: averaged for the maximum without meeting the errors asked for ({last})")
     return diagnostics
+
+
+def _check_steps(target: dict) -> list[int]:
+    """The check steps of ``derived.stop_check``: every ``every_steps`` from ``first_step``, and the last step."""
+    every, last = target["every_steps"], target["last_step"]
+    return [*range(target["first_step"], last, every), last]
+
+
+def _average_stop(derived: dict, checks: _Checks, end: int) -> dict:
+    """``diagnostics.json``'s account of a run that averages until its errors are met."""
+    dt, unit = derived["timestep_si"], derived["time_unit_si"]
+    start = derived["steps"]["fill"] + derived["steps"]["transient"]
+    met = checks.last is not None and checks.last.stop
+    return {
+        "until_error": derived["stop_check"]["until_error"],
+        "checked": checks.check is not None,
+        "met": met,
+        "stopped": end < derived["steps"]["total"],
+        "step": end,
+        "average_time": (end - start) * dt / unit,
+        "average_time_max": derived["steps"]["average"] * dt / unit,
+        "check_cpu_time_s": checks.cpu_s,
+        "checks": checks.done,
+    }
+
+
+def _remove_after(rundir: Path, derived: dict, end: int) -> None:
+    """Remove the frames, contact lists and restarts a run wrote after the step where it stopped."""
+    patterns = [derived.get("dump_pattern", "dumps/drum.*.lammpsdump"), "restart/drum.*.restart"]
+    patterns += [dump["pattern"] for dump in (derived.get("contact_dumps") or {}).values() if isinstance(dump, dict)]
+    for pattern in patterns:
+        for path in rundir.glob(pattern):
+            digits = path.name.split(".")[1]
+            if digits.isdigit() and int(digits) > end:
+                path.unlink(missing_ok=True)
 
 
 def fill_advice(diagnostics: dict) -> str | None:
@@ -703,7 +846,8 @@ def fill_advice(diagnostics: dict) -> str | None:
 
 
 def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: dict,
-             progress_stream, log: Callable[[str], None]) -> tuple[int, LogParser, str | None, float, float]:
+             progress_stream, log: Callable[[str], None],
+             checks: _Checks | None = None) -> tuple[int, LogParser, str | None, float, float]:
     """One LIGGGHTS attempt: (exit code, parsed output, why it was stopped, wall time in s, CPU time in s).
 
     The CPU time is that of LIGGGHTS and every process under it (mpirun's
@@ -719,7 +863,7 @@ def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: d
     ke_limit = BLOWUP_FACTOR * derived["particle_count"] * 0.5 * mass * derived["impact_speed_si"] ** 2
     started, cpu_before = time.monotonic(), _children_cpu_s()
     returncode, parsed, stopped = _stream_run(command, rundir, ke_limit,
-                                              Progress(rundir.name, total, progress_stream), log)
+                                              Progress(rundir.name, total, progress_stream), log, checks)
     return returncode, parsed, stopped, time.monotonic() - started, _children_cpu_s() - cpu_before
 
 

@@ -31,6 +31,9 @@ THERMO_INTERVAL = 0.5
 RESTARTS_PER_RUN = 10
 """About this many restart files are written over the rotating phases."""
 
+CHECKS_PER_AVERAGE = 10
+"""With ``phases.average.until_error`` and no ``check_every``: checks of the errors over the longest averaging."""
+
 
 @dataclass(frozen=True)
 class Fill:
@@ -56,6 +59,8 @@ class Schedule:
     thermo_every: int
     restart_every: int
     insertion: Fill
+    check_every: int | None = None
+    """With ``phases.average.until_error``: steps between checks of the errors (whole dump intervals)."""
 
     @property
     def total(self) -> int:
@@ -66,7 +71,20 @@ class Schedule:
         """Plain data for ``scene.json``."""
         data = asdict(self)
         data["total"] = self.total
+        if self.check_every is None:
+            data.pop("check_every")  # a fixed averaging span: scene.json as before the option existed
         return data
+
+    def check_steps(self) -> list[int]:
+        """The steps at which a run that stops at its errors checks them: every `check_every` of the averaging.
+
+        Empty for a fixed averaging span. The last is the run's last step.
+        """
+        if self.check_every is None:
+            return []
+        start = self.fill + self.transient
+        steps = list(range(start + self.check_every, self.total, self.check_every))
+        return [*steps, self.total]
 
 
 def _steps(seconds: float, timestep_si: float) -> int:
@@ -142,6 +160,12 @@ def plan_schedule(scene: Scene) -> Schedule:
     average = _round_up(average, dump_every)
     rotating = transient + average
     restart_every = _round_up(rotating // RESTARTS_PER_RUN, dump_every)
+    check_every = None
+    if scene.phases.average.stops_early:
+        spec = scene.phases.average
+        check = (spec.check_every.to_seconds(omega_si) if spec.check_every is not None
+                 else spec.max.to_seconds(omega_si) / CHECKS_PER_AVERAGE)
+        check_every = min(_round_up(_steps(check, dt), dump_every), average)
     return Schedule(
         timestep_si=dt,
         fill=fill_steps,
@@ -151,4 +175,5 @@ def plan_schedule(scene: Scene) -> Schedule:
         thermo_every=_steps(THERMO_INTERVAL * unit, dt),
         restart_every=restart_every,
         insertion=fill,
+        check_every=check_every,
     )

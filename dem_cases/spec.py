@@ -23,7 +23,9 @@ group existed, and its ``scene.json`` omits the group.
 Every field carries its unit in its name (``_m``, ``_kg_m3``, ``_pa``) or is
 dimensionless by the project's convention: lengths in grain diameters d,
 rates in sqrt(g/d). Durations are mappings with exactly one of ``seconds``
-(simulated seconds) or ``revolutions`` (drum turns).
+(simulated seconds) or ``revolutions`` (drum turns). ``phases.average`` may
+instead ask for errors, ``{until_error: {gamma0: 0.03}, max: {seconds: 20}}``
+(:class:`Average`).
 
 :func:`load_scene` turns every way a file can be wrong (YAML syntax, an
 unknown or duplicated key, a wrong type, a value out of range, a missing
@@ -125,12 +127,72 @@ class Numerics(_Strict):
     )
 
 
+ERROR_TARGETS = ("gamma0", "lam", "theta", "decay_length")
+"""Quantities ``phases.average.until_error`` may name: the fitted shear rate, the Eq. 11 length, the flow
+angle and the creep decay length."""
+
+RelativeError = Annotated[float, Field(gt=0, lt=1)]
+
+
+class Average(_Strict):
+    """The averaging phase: a fixed span, or until the errors asked for are met.
+
+    A fixed span is exactly one of `seconds` or `revolutions`, as for any
+    :class:`Duration`. Instead, `until_error` names relative standard errors
+    (``{gamma0: 0.03}``: gamma0's error at most 3% of gamma0) and `max` the
+    longest the averaging may last: the run then checks its profile every
+    `check_every` (default a tenth of `max`) and stops averaging once the
+    profile is steady and every error named is met (``docs/dem.md``).
+    """
+
+    seconds: PositiveFloat | None = None
+    revolutions: PositiveFloat | None = None
+    until_error: dict[Literal[ERROR_TARGETS], RelativeError] | None = None
+    max: Duration | None = None
+    check_every: Duration | None = None
+
+    @model_validator(mode="after")
+    def _span_or_target(self) -> "Average":
+        fixed = (self.seconds is not None) + (self.revolutions is not None)
+        if self.until_error is None:
+            if self.max is not None or self.check_every is not None:
+                msg = "'max' and 'check_every' go with 'until_error'; a fixed span is 'seconds' or 'revolutions'"
+                raise ValueError(msg)
+            if fixed != 1:
+                msg = "give exactly one of 'seconds' or 'revolutions', or 'until_error' with 'max'"
+                raise ValueError(msg)
+            return self
+        if fixed:
+            msg = "with 'until_error' the longest averaging is 'max': drop 'seconds' and 'revolutions'"
+            raise ValueError(msg)
+        if not self.until_error:
+            msg = f"'until_error' names no quantity (allowed: {', '.join(ERROR_TARGETS)})"
+            raise ValueError(msg)
+        if self.max is None:
+            msg = "'until_error' needs 'max', the longest the averaging may last"
+            raise ValueError(msg)
+        return self
+
+    @property
+    def stops_early(self) -> bool:
+        """Whether the run stops averaging when its errors are met (`until_error`)."""
+        return self.until_error is not None
+
+    def to_seconds(self, omega_si: float) -> float:
+        """The averaging in simulated seconds: the fixed span, or `max`."""
+        if self.max is not None:
+            return self.max.to_seconds(omega_si)
+        if self.seconds is not None:
+            return self.seconds
+        return self.revolutions * 2.0 * math.pi / omega_si
+
+
 class Phases(_Strict):
     """How long to fill and settle, to let the flow reach steady state, and to average."""
 
     fill: Duration
     transient: Duration
-    average: Duration
+    average: Average
 
 
 class Output(_Strict):
@@ -270,8 +332,9 @@ class Scene(_Strict):
     def to_dict(self) -> dict[str, Any]:
         """The resolved scene as plain data, with defaults filled in.
 
-        The optional ``output`` group and ``grains.contact_model`` are left
-        out when the scene does not give them, so that scenes written before
+        The optional ``output`` group, ``grains.contact_model`` and the
+        error target of ``phases.average`` are left out when the scene does
+        not give them, so that scenes written before
         they existed keep their ``scene.json`` byte for byte.
         """
         data = self.model_dump(mode="json")
@@ -279,6 +342,10 @@ class Scene(_Strict):
             data.pop("output")
         if self.grains.contact_model is None:
             data["grains"].pop("contact_model")
+        average = data["phases"]["average"]
+        for key in ("until_error", "max", "check_every"):
+            if average[key] is None:
+                average.pop(key)
         return data
 
 
@@ -340,6 +407,9 @@ def _describe(error: dict) -> str:
     loc = tuple(error["loc"])
     field = ".".join(str(part) if str(part).isprintable() else repr(part) for part in loc) or "(top level)"
     kind = error["type"]
+    if loc and loc[-1] == "[key]":  # a mapping's key outside its allowed names
+        where = ".".join(str(part) for part in loc[:-2])
+        return f"{where}: unknown key {loc[-2]!r} ({error['msg'][0].lower()}{error['msg'][1:]})"
     if kind == "missing":
         return f"{field}: required field is missing"
     if kind == "extra_forbidden":

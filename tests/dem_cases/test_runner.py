@@ -556,3 +556,79 @@ def test_a_full_disk_is_one_line_and_leaves_no_restart_to_resume_from(small_tmpf
     assert "LIGGGHTS could not write its output from step" in line and "a full disk?" in line
     assert not (rundir / "diagnostics.json").exists()
     assert restart_files(rundir) == []  # short restarts are never resumed from
+
+
+def _until_error_rundir(root: Path, average: dict, transient: float = 0.3) -> Path:
+    scene = load_scene(builtin_scene("smoke")).model_dump(mode="json")
+    scene["phases"]["transient"] = {"seconds": transient}
+    scene["phases"]["average"] = average
+    from dem_cases.spec import parse_scene
+
+    render_deck(parse_scene(scene), root)
+    return root
+
+
+class _ScriptedCheck:
+    """A stop check that says stop at its `stop_at`-th call, and notes what was on disk at each."""
+
+    def __init__(self, stop_at: int | None):
+        self.stop_at = stop_at
+        self.calls = []
+
+    def __call__(self, rundir, step):
+        derived = read_run_folder(rundir)["derived"]
+        whole = not broken_dumps(rundir, derived, step)
+        self.calls.append((step, whole))
+        stop = self.stop_at is not None and len(self.calls) >= self.stop_at
+        return runner.StopDecision(stop, "scripted", {"call": len(self.calls)})
+
+
+@pytest.fixture(scope="module")
+def stopped_early(tmp_path_factory):
+    rundir = _until_error_rundir(tmp_path_factory.mktemp("until"), {
+        "until_error": {"gamma0": 0.05}, "max": {"seconds": 0.6}, "check_every": {"seconds": 0.1}})
+    check = _ScriptedCheck(stop_at=2)
+    stream = io.StringIO()
+    diagnostics = run_case(rundir, stop_check=check, progress_stream=stream)
+    return rundir, read_run_folder(rundir)["derived"], diagnostics, check, stream.getvalue()
+
+
+@pytest.mark.dem
+def test_a_run_stops_averaging_at_the_check_that_says_stop(stopped_early):
+    rundir, derived, diagnostics, check, _ = stopped_early
+    stop_check = derived["stop_check"]
+    first, every = stop_check["first_step"], stop_check["every_steps"]
+    assert [step for step, _ in check.calls] == [first, first + every]  # checked in order, none after the stop
+    assert all(whole for _, whole in check.calls)  # every frame up to a checked step was on disk, whole
+    end = first + every
+    assert diagnostics["steps_done"] == end < diagnostics["steps_total"] == derived["steps"]["total"]
+    stop = diagnostics["average_stop"]
+    assert stop["stopped"] and stop["met"] and stop["step"] == end
+    assert [c["call"] for c in stop["checks"]] == [1, 2]
+    frames = sorted(int(p.name.split(".")[1]) for p in (rundir / "dumps").glob("drum.*"))
+    assert frames[-1] == end and frames[0] == derived["steps"]["fill"]
+    assert not broken_dumps(rundir, derived, end)
+    assert all(step <= end for step, _ in restart_files(rundir))
+    assert diagnostics["atoms"] == derived["particle_count"] and diagnostics["atoms_constant"]
+
+
+@pytest.mark.dem
+def test_a_run_stopped_at_its_errors_counts_as_finished(stopped_early):
+    rundir, _, diagnostics, _, _ = stopped_early
+    stream = io.StringIO()
+    again = run_case(rundir, stop_check=_ScriptedCheck(stop_at=None), progress_stream=stream)
+    assert "already complete" in stream.getvalue()
+    assert again == json.loads((rundir / "diagnostics.json").read_text()) == diagnostics
+
+
+@pytest.mark.dem
+def test_a_run_that_never_meets_its_errors_averages_for_max_and_says_so(tmp_path):
+    rundir = _until_error_rundir(tmp_path, {"until_error": {"theta": 0.01}, "max": {"seconds": 0.3},
+                                            "check_every": {"seconds": 0.1}}, transient=0.2)
+    check = _ScriptedCheck(stop_at=None)
+    stream = io.StringIO()
+    diagnostics = run_case(rundir, stop_check=check, progress_stream=stream)
+    total = read_run_folder(rundir)["derived"]["steps"]["total"]
+    assert diagnostics["steps_done"] == total and check.calls[-1][0] == total
+    assert not diagnostics["average_stop"]["met"] and not diagnostics["average_stop"]["stopped"]
+    assert "averaged for the maximum without meeting the errors asked for (scripted)" in stream.getvalue()

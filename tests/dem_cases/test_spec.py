@@ -66,6 +66,17 @@ BAD_VALUES = [
     ("numerics.timestep_fraction", 0.5, ["numerics.timestep_fraction=0.5", "less than or equal to 0.2"]),
     ("numerics.dump_interval", {"seconds": 0.1, "revolutions": 1}, ["numerics.dump_interval", "exactly one"]),
     ("phases.fill", {"minutes": 2}, ["phases.fill.minutes", "unknown key", "seconds, revolutions"]),
+    ("phases.average", {"until_error": {"gamma0": 0.03}}, ["phases.average", "needs 'max'"]),
+    ("phases.average", {"until_error": {"gama0": 0.03}, "max": {"seconds": 2.0}},
+     ["phases.average.until_error", "unknown key 'gama0'", "'gamma0'", "'decay_length'"]),
+    ("phases.average", {"until_error": {"gamma0": 1.5}, "max": {"seconds": 2.0}},
+     ["phases.average.until_error.gamma0=1.5", "less than 1"]),
+    ("phases.average", {"until_error": {}, "max": {"seconds": 2.0}}, ["phases.average", "names no quantity"]),
+    ("phases.average", {"seconds": 2.0, "until_error": {"gamma0": 0.1}, "max": {"seconds": 2.0}},
+     ["phases.average", "drop 'seconds'"]),
+    ("phases.average", {"seconds": 2.0, "max": {"seconds": 4.0}}, ["phases.average", "go with 'until_error'"]),
+    ("phases.average", {"until_error": {"gamma0": 0.1}, "max": {"minutes": 2}},
+     ["phases.average.max.minutes", "unknown key"]),
     ("seed", 1.5, ["seed=1.5", "valid integer"]),
     ("drum.radiuss", 3.0, ["drum.radiuss", "unknown key", "radius"]),
     ("drum.radius", _DELETE, ["drum.radius", "missing"]),
@@ -271,3 +282,33 @@ def test_fuzz_python_dash_m_dem_cases_render_renders_or_refuses_in_one_line(data
             assert (out / "scene.json").is_file() and (out / "in.drum").is_file()
         else:
             assert_refused(status, stdout, stderr, outputs=(out,))
+
+
+def test_an_error_target_averages_for_at_most_its_max_and_checks_on_dump_steps(smoke_data):
+    from dem_cases.schedule import plan_schedule
+
+    fixed = plan_schedule(parse_scene(smoke_data))
+    smoke_data["phases"]["average"] = {"until_error": {"gamma0": 0.05, "theta": 0.02}, "max": {"seconds": 2.0},
+                                       "check_every": {"seconds": 0.3}}
+    scene = parse_scene(smoke_data)
+    schedule = plan_schedule(scene)
+    assert scene.phases.average.stops_early and not load_scene(builtin_scene("smoke")).phases.average.stops_early
+    assert_allclose(schedule.average * schedule.timestep_si, 2.0, rtol=0.01)
+    assert schedule.fill == fixed.fill and schedule.transient == fixed.transient
+    steps = schedule.check_steps()
+    assert steps[-1] == schedule.total
+    assert all(step % schedule.dump_every == 0 for step in steps)
+    assert all(b - a == schedule.check_every for a, b in zip(steps[:-2], steps[1:-1], strict=True))
+    assert_allclose(schedule.check_every * schedule.timestep_si, 0.3, rtol=0.1)
+    assert steps[0] == schedule.fill + schedule.transient + schedule.check_every
+    del smoke_data["phases"]["average"]["check_every"]  # default: a tenth of max
+    assert len(plan_schedule(parse_scene(smoke_data)).check_steps()) in (10, 11)
+
+
+def test_a_fixed_average_keeps_its_scene_json_without_the_target_keys(smoke_data):
+    from dem_cases.schedule import plan_schedule
+
+    scene = parse_scene(smoke_data)
+    assert set(scene.to_dict()["phases"]["average"]) == {"seconds", "revolutions"}
+    assert "check_every" not in plan_schedule(scene).to_dict()
+    assert plan_schedule(scene).check_steps() == []
