@@ -146,6 +146,15 @@ def check_scene(path: Path, stream=None) -> dict:
         f"numbers: {_numbers_line(prediction.numbers)}",
         f"cost: {cost.describe()}",
     ]
+    average = scene.phases.average
+    if average.stops_early:
+        asked = ", ".join(f"{name} <= {100 * value:g}%" for name, value in average.until_error.items())
+        every = schedule.check_every * schedule.timestep_si
+        lines.append(f"averaging: until the profile is steady with {asked} (relative standard errors), checked every"
+                     f" {every:.3g} s, for at most {schedule.average * schedule.timestep_si:.3g} s: the cost above is"
+                     " the most it takes (the workflow checks; python -m dem_cases run alone averages for the most)")
+        summary["average"] = {"until_error": dict(average.until_error), "check_every_steps": schedule.check_every,
+                              "max_steps": schedule.average}
     lines += [f"warning: {text}" for text in prediction.warnings]
     if prediction.model_applies:
         lines.append("model: the Bonamy-Mills model applies (a steady rolling flow, flat at the centre)")

@@ -36,7 +36,8 @@ is checked as it runs: at each step of ``derived.stop_check`` the runner
 calls the `stop_check` it was given (the workflow passes
 :class:`drumflow.campaign.stopping.ErrorTarget`, which coarse-grains and
 fits the frames so far; this package cannot, see the import contracts).
-When the check says the errors are met, the runner stops LIGGGHTS, removes
+When the check says the errors are met at two checks in a row
+(:data:`CONFIRM_CHECKS`), the runner stops LIGGGHTS, removes
 the frames and restarts after that step, and the run ends there:
 ``diagnostics.json`` says so in ``average_stop``, and its ``steps_done`` is
 that step. Reaching ``max`` first, it warns with the errors it measured.
@@ -101,6 +102,15 @@ class StopDecision:
     reason: str
     summary: dict = field(default_factory=dict)
 
+
+CONFIRM_CHECKS = 2
+"""A run stops averaging once its errors are met at this many checks in a row.
+
+Stopping at the first check that meets them favours a check whose error
+estimate came out low: on synthetic series the 95% intervals of runs so
+stopped covered 0.81, against 0.89 for runs of a fixed length; two checks
+in a row gave 0.88, for a run 0.75 of the maximum long instead of 0.55
+(:func:`drumflow.campaign.stopping.sequential_coverage`, docs/dem.md)."""
 
 StopCheck = Callable[[Path, int], StopDecision]
 """Called with the run folder and a step: may the run stop averaging at that step, every frame up to it written?"""
@@ -543,6 +553,7 @@ class _Checks:
     stopped_at: int | None = None
     last: StopDecision | None = None
     cpu_s: float = 0.0
+    streak: int = 0
 
     def due(self, step: int) -> int | None:
         """The check step that the thermo line at `step` makes due (its frame is written), if any."""
@@ -554,15 +565,18 @@ class _Checks:
         return due
 
     def run(self, rundir: Path, step: int, log: Callable[[str], None]) -> bool:
+        """Check at `step`; True when the errors were met at this and the checks before it (:data:`CONFIRM_CHECKS`)."""
         started = time.process_time()
         decision = self.check(rundir, step)
         self.cpu_s += time.process_time() - started
         self.last = decision
+        self.streak = self.streak + 1 if decision.stop else 0
         self.done.append({"step": step, "stop": decision.stop, "reason": decision.reason, **decision.summary})
         log(f"{rundir.name}: check at step {step}: {decision.reason}")
-        if decision.stop:
+        if self.streak >= CONFIRM_CHECKS:
             self.stopped_at = step
-        return decision.stop
+            return True
+        return False
 
 
 def _stream_run(command: list[str], rundir: Path, ke_limit: float, progress: Progress,

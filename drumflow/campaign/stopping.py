@@ -25,9 +25,9 @@ more (``docs/tradeoff.md``: 4.5% for gamma0 at 2.6 s of averaging, against a
 claimed 3.1%), and no averaging removes it, so a target far below it buys
 nothing. A run stopped at its first check below the target carries a small
 selection bias: the first time an estimated error dips under a line, it is
-more often an underestimate. Checks spaced a tenth of the maximum apart and
-the steady window's block count keep that small; ``docs/dem.md`` gives the
-coverage measured.
+more often an underestimate. :func:`sequential_coverage` measures what that
+costs on synthetic series with a known mean (``benchmarks/stopping_coverage.py``,
+``docs/dem.md``).
 """
 
 import json
@@ -35,13 +35,18 @@ import math
 import tempfile
 from pathlib import Path
 
+import numpy as np
+from scipy import stats
+
 from dem_cases.runner import StopDecision
 from drumflow_base.errors import DrumflowError
 from model import fit_profile_file
 from postproc.geometry import DrumGeometry
+from postproc.errors import SteadyStateError
 from postproc.profiles import ProfileSettings, coarse_grain_dumps
+from postproc.steady import block_mean, find_steady_window
 
-__all__ = ["ErrorTarget", "relative_errors"]
+__all__ = ["ErrorTarget", "relative_errors", "sequential_coverage"]
 
 
 def relative_errors(record: dict) -> dict[str, float]:
@@ -153,3 +158,88 @@ def _percent(value: float) -> str:
 
 def _json(value: float) -> float | None:
     return value if math.isfinite(value) else None
+
+
+def _ar1(rng: np.random.Generator, replicates: int, frames: int, phi: float) -> np.ndarray:
+    """Stationary AR(1) series of unit variance, one per row."""
+    noise = rng.standard_normal((replicates, frames)) * math.sqrt(1.0 - phi**2)
+    out = np.empty((replicates, frames))
+    out[:, 0] = rng.standard_normal(replicates)
+    for t in range(1, frames):
+        out[:, t] = phi * out[:, t - 1] + noise[:, t]
+    return out
+
+
+def _window_estimate(ke, theta):
+    """The flow angle's mean, error and block count over the steady window, as the profiles find it; None if none."""
+    try:
+        window = find_steady_window(ke, theta)
+    except SteadyStateError:
+        return None
+    mean, err = block_mean(theta[window.start:window.stop], window.n_blocks)
+    return float(mean), float(err), window.n_blocks, window.steady
+
+
+def sequential_coverage(rng: np.random.Generator, *, replicates: int, frames: int, checks: int, tau: float,
+                        target_at: float = 0.5, mean: float = 40.0, confirm: int = 1) -> dict:
+    """Coverage of the 95% interval of a run stopped at its error, against runs of a fixed length.
+
+    Each replicate is a stationary AR(1) series of `frames` frames with
+    integrated autocorrelation time `tau` (frames), unit variance and mean
+    `mean`, and a kinetic-energy series like it; checked at every
+    ``frames / checks`` frames, the run stops at the first check whose
+    steady window is steady and whose relative block error is at most the
+    target. The target is the median relative error of a run of
+    ``target_at * frames`` frames (from replicates of their own), so that
+    about half the runs meet it by then.
+
+    Returns
+    -------
+    dict
+        ``tau``, ``target_at``, ``target``, ``replicates``; the share of
+        runs that stopped before the last frame (``stopped``) and their
+        mean length (``mean_frames``, as a fraction of `frames`);
+        ``coverage_stopped`` (the stopping rule), ``coverage_fixed_full``
+        (every run to `frames`) and ``coverage_fixed_same`` (fresh runs of
+        the stopped runs' lengths: the same windows without the selection);
+        t intervals on the window's blocks.
+    """
+    phi = (tau - 1.0) / (tau + 1.0)  # tau = (1 + phi) / (1 - phi)
+    every = frames // checks
+    pilot_length = max(every, int(round(target_at * frames / every)) * every)
+    pilot = _ar1(rng, replicates, pilot_length, phi) + mean
+    pilot_ke = _ar1(rng, replicates, pilot_length, phi)
+    relative = [est[1] / est[0] for est in (_window_estimate(k, t) for k, t in zip(pilot_ke, pilot, strict=True))
+                if est is not None]
+    target = float(np.median(relative))
+
+    def covered(est) -> bool:
+        value, err, blocks, _ = est
+        return abs(value - mean) <= stats.t.ppf(0.975, blocks - 1) * err
+
+    theta = _ar1(rng, replicates, frames, phi) + mean
+    ke = _ar1(rng, replicates, frames, phi)
+    fresh = _ar1(rng, replicates, frames, phi) + mean
+    fresh_ke = _ar1(rng, replicates, frames, phi)
+    hits = {"stopped": 0, "fixed_full": 0, "fixed_same": 0}
+    lengths = []
+    for k in range(replicates):
+        chosen, run = None, 0
+        for n in range(every, frames + 1, every):
+            est = _window_estimate(ke[k, :n], theta[k, :n])
+            run = run + 1 if est is not None and est[3] and est[1] / est[0] <= target else 0
+            if est is not None and (n == frames or run >= confirm):
+                chosen = (n, est)
+                break
+        n, est = chosen
+        lengths.append(n)
+        hits["stopped"] += covered(est)
+        hits["fixed_full"] += covered(_window_estimate(ke[k], theta[k]))
+        same = _window_estimate(fresh_ke[k, :n], fresh[k, :n])
+        hits["fixed_same"] += covered(same)
+    lengths = np.asarray(lengths)
+    return {
+        "tau": tau, "target_at": target_at, "target": target, "replicates": replicates,
+        "stopped": float(np.mean(lengths < frames)), "mean_frames": float(lengths.mean() / frames),
+        **{f"coverage_{name}": float(count / replicates) for name, count in hits.items()},
+    }

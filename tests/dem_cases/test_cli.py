@@ -151,3 +151,20 @@ def test_the_smallest_beds_that_ran_pass_and_are_flagged(capsys, write_scene, de
     default_data["phases"]["fill"] = {"seconds": 2.0}
     status, out, _ = check(capsys, write_scene(default_data))
     assert status == 0 and "warning: thin_bed" in out
+
+
+def test_check_of_an_error_target_prices_the_most_it_can_take(capsys, default_data, tmp_path):
+    fixed = tmp_path / "fixed.yaml"
+    fixed.write_text(yaml.safe_dump(default_data))
+    default_data["phases"]["average"] = {"until_error": {"gamma0": 0.05, "theta": 0.01},
+                                         "max": default_data["phases"]["average"]}
+    target = tmp_path / "target.yaml"
+    target.write_text(yaml.safe_dump(default_data))
+    _, out_fixed, _ = check(capsys, fixed)
+    status, out, _ = check(capsys, target)
+    assert status == 0
+    assert summary_of(out)["cost"] == summary_of(out_fixed)["cost"]  # max is the fixed span: the same most
+    line = next(line for line in lines_of(out) if line.startswith("averaging: "))
+    assert "gamma0 <= 5%, theta <= 1%" in line and "the most it takes" in line
+    assert summary_of(out)["average"]["until_error"] == {"gamma0": 0.05, "theta": 0.01}
+    assert not any(line.startswith("averaging: ") for line in lines_of(out_fixed))

@@ -598,13 +598,15 @@ def test_a_run_stops_averaging_at_the_check_that_says_stop(stopped_early):
     rundir, derived, diagnostics, check, _ = stopped_early
     stop_check = derived["stop_check"]
     first, every = stop_check["first_step"], stop_check["every_steps"]
-    assert [step for step, _ in check.calls] == [first, first + every]  # checked in order, none after the stop
+    # met from the second check on: stopped at the third, the second in a row; checked in order, none after
+    assert runner.CONFIRM_CHECKS == 2
+    assert [step for step, _ in check.calls] == [first, first + every, first + 2 * every]
     assert all(whole for _, whole in check.calls)  # every frame up to a checked step was on disk, whole
-    end = first + every
+    end = first + 2 * every
     assert diagnostics["steps_done"] == end < diagnostics["steps_total"] == derived["steps"]["total"]
     stop = diagnostics["average_stop"]
     assert stop["stopped"] and stop["met"] and stop["step"] == end
-    assert [c["call"] for c in stop["checks"]] == [1, 2]
+    assert [(c["call"], c["stop"]) for c in stop["checks"]] == [(1, False), (2, True), (3, True)]
     frames = sorted(int(p.name.split(".")[1]) for p in (rundir / "dumps").glob("drum.*"))
     assert frames[-1] == end and frames[0] == derived["steps"]["fill"]
     assert not broken_dumps(rundir, derived, end)
@@ -632,3 +634,22 @@ def test_a_run_that_never_meets_its_errors_averages_for_max_and_says_so(tmp_path
     assert diagnostics["steps_done"] == total and check.calls[-1][0] == total
     assert not diagnostics["average_stop"]["met"] and not diagnostics["average_stop"]["stopped"]
     assert "averaged for the maximum without meeting the errors asked for (scripted)" in stream.getvalue()
+
+
+def test_a_run_stops_only_when_its_errors_are_met_at_two_checks_in_a_row():
+    answers = iter([True, False, True, True, True])
+    checks = runner._Checks([10, 20, 30, 40, 50], lambda rundir, step: runner.StopDecision(next(answers), "x"), 50)
+    said = []
+    results = [checks.run(Path("case"), step, said.append) for step in (10, 20, 30, 40)]
+    assert results == [False, False, False, True] and checks.stopped_at == 40
+    assert [entry["stop"] for entry in checks.done] == [True, False, True, True]
+    assert said[0] == "case: check at step 10: x"
+
+
+def test_a_coarse_thermo_interval_makes_only_the_newest_check_due():
+    checks = runner._Checks([10, 20, 30, 40], None, 40)
+    assert checks.due(35) is None  # no check given: none is ever due
+    checks = runner._Checks([10, 20, 30, 40], lambda rundir, step: None, 40)
+    assert checks.due(5) is None
+    assert checks.due(25) == 20 and checks.steps == [30, 40]
+    assert checks.due(40) == 40 and checks.steps == []

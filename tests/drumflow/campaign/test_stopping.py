@@ -58,3 +58,15 @@ def test_the_check_stops_once_the_error_falls_below_the_target(synthetic_run):
 def test_a_scene_without_a_target_has_no_check(synthetic_run):
     rundir, _ = synthetic_run
     assert ErrorTarget.for_run(rundir, COARSE_GRAIN) is None
+
+
+def test_two_checks_in_a_row_keep_the_coverage_of_a_fixed_length():
+    import numpy as np
+
+    from drumflow.campaign.stopping import sequential_coverage
+
+    once = sequential_coverage(np.random.default_rng(5), replicates=400, frames=100, checks=10, tau=3.0, confirm=1)
+    twice = sequential_coverage(np.random.default_rng(5), replicates=400, frames=100, checks=10, tau=3.0, confirm=2)
+    assert 0.3 < twice["mean_frames"] < 0.95 and twice["stopped"] > 0.5  # the target is met, and saves frames
+    assert twice["coverage_stopped"] >= twice["coverage_fixed_same"] - 0.04
+    assert once["coverage_stopped"] < twice["coverage_stopped"]  # one dip below the target is not enough
