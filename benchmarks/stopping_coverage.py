@@ -10,10 +10,10 @@ known mean, through the same machinery as the profiles' flow angle
 of the correlation times the demo runs show, checked every tenth of the
 maximum, against the same series averaged for a fixed length.
 
-    .venv/bin/python benchmarks/stopping_coverage.py [--replicates 2000] [--seed 1]
+    .venv/bin/python benchmarks/stopping_coverage.py [--replicates 1000] [--seed 1]
 
 writes ``benchmarks/results/stopping_coverage.csv`` (one row per
-correlation time and target) and prints it.
+correlation time, target and rule: ``confirm`` checks in a row) and prints it.
 """
 
 import argparse
@@ -31,7 +31,7 @@ OUT = Path(__file__).parent / "results" / "stopping_coverage.csv"
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--replicates", type=int, default=2000)
+    parser.add_argument("--replicates", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("-o", "--output", type=Path, default=OUT)
     args = parser.parse_args(argv)
@@ -40,9 +40,10 @@ def main(argv=None) -> int:
     # The demo runs: 75 frames of averaging, theta's correlation time 2-6 frames.
     for tau in (1.0, 3.0, 6.0):
         for target_at in (0.25, 0.5, 0.75):
-            row = sequential_coverage(rng, replicates=args.replicates, frames=100, checks=10, tau=tau,
-                                      target_at=target_at)
-            rows.append(row)
+            for confirm in (1, 2):  # stop at the first check that meets the target, or at two in a row
+                row = sequential_coverage(rng, replicates=args.replicates, frames=100, checks=10, tau=tau,
+                                          target_at=target_at, confirm=confirm)
+                rows.append({"confirm": confirm, **row})
             print({k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()}, file=sys.stderr)
     table = pd.DataFrame(rows)
     args.output.parent.mkdir(parents=True, exist_ok=True)

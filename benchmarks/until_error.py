@@ -1,0 +1,119 @@
+"""What averaging until the errors are met saves on the demo: CPU, where each run stopped, and the verdicts.
+
+Reads two finished workflow folders: the demo as given (``config/config.yaml``)
+and the demo averaging until its errors are met (``benchmarks/until_error.yaml``:
+gamma0 to 5% and theta to 1%, at most the demo's 2.6 s). Up to its stop each
+run of the second follows the first's trajectory step for step (the decks
+differ only in ``phases.average``), so the comparison is paired. Writes
+``benchmarks/results/until_error.csv`` (one row per case) and
+``until_error.json`` (the totals and each claim's verdict in both).
+
+Usage::
+
+    .venv/bin/snakemake --cores 2 --configfile config/config.yaml --directory /work/share-on
+    .venv/bin/snakemake --cores 2 --configfile benchmarks/until_error.yaml --directory /work/until-error-run
+    .venv/bin/python benchmarks/until_error.py /work/share-on /work/until-error-run
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+OUT = ROOT / "benchmarks" / "results"
+
+
+def _cases(workdir: Path) -> dict[str, str]:
+    """The campaign's cases, by their name without the campaign prefix."""
+    table = next((workdir / "results" / "judge_campaign").glob("*/cases.csv"))
+    campaign = table.parent.name
+    with table.open(newline="") as handle:
+        return {row["case"].removeprefix(campaign + "_"): row["case"] for row in csv.DictReader(handle)}
+
+
+def _case_row(workdir: Path, case: str) -> dict:
+    from tradeoff import dem_cpu
+
+    run = workdir / "results" / "run_liggghts" / case
+    diagnostics = json.loads((run / "diagnostics.json").read_text())
+    fit = json.loads((workdir / "results" / "fit_profile" / case / "fit.json").read_text())
+    values = fit.get("fit") or {}
+    stop = diagnostics.get("average_stop") or {}
+    scene = json.loads((workdir / "results" / "render_deck" / case / "scene.json").read_text())["derived"]
+    steps = scene["steps"]
+    average = (diagnostics["steps_done"] - steps["fill"] - steps["transient"]) * scene["timestep_si"]
+    return {
+        "cpu_s": dem_cpu(workdir, case, diagnostics),
+        "check_cpu_s": stop.get("check_cpu_time_s", 0.0),
+        "average_s": average,
+        "stopped": bool(stop.get("stopped", False)),
+        "met": stop.get("met"),
+        "gamma0": values.get("gamma0", math.nan),
+        "gamma0_err": values.get("gamma0_err", math.nan),
+        "theta_deg": fit.get("theta_deg", math.nan),
+        "theta_err_deg": fit.get("theta_err_deg", math.nan),
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("given", type=Path, help="the demo's workflow folder")
+    parser.add_argument("until", type=Path, help="benchmarks/until_error.yaml's workflow folder")
+    parser.add_argument("--output-dir", type=Path, default=OUT)
+    args = parser.parse_args(argv)
+    from advised_goal import verdicts
+
+    try:
+        given_cases, until_cases = _cases(args.given), _cases(args.until)
+        rows = []
+        for name in sorted(given_cases):
+            a, b = _case_row(args.given, given_cases[name]), _case_row(args.until, until_cases[name])
+            rows.append({
+                "case": name,
+                **{f"{k}_given": v for k, v in a.items() if k not in ("stopped", "met", "check_cpu_s")},
+                **{f"{k}_until": v for k, v in b.items()},
+                "cpu_ratio": b["cpu_s"] / a["cpu_s"],
+                "gamma0_shift_in_err": (b["gamma0"] - a["gamma0"]) / a["gamma0_err"],
+                "theta_shift_in_err": (b["theta_deg"] - a["theta_deg"]) / a["theta_err_deg"],
+            })
+        given_verdicts, until_verdicts = verdicts(args.given), verdicts(args.until)
+    except (OSError, StopIteration, KeyError, ValueError) as exc:
+        print(f"error: not two finished campaigns ({exc})", file=sys.stderr)
+        return 2
+    args.output_dir.mkdir(parents=True, exist_ok=True)
+    with (args.output_dir / "until_error.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()} for row in rows)
+    total_given = sum(r["cpu_s_given"] for r in rows)
+    total_until = sum(r["cpu_s_until"] + r["check_cpu_s_until"] for r in rows)
+    claims = {claim: {"given": row["verdict"], "until": until_verdicts.get(claim, {}).get("verdict", ""),
+                      "measured_given": row["measured"], "measured_until": until_verdicts.get(claim, {}).get("measured")}
+              for claim, row in given_verdicts.items()}
+    summary = {
+        "given": str(args.given), "until": str(args.until),
+        "cpu_s_given": total_given,
+        "cpu_s_until": total_until,
+        "check_cpu_s_until": sum(r["check_cpu_s_until"] for r in rows),
+        "cpu_ratio": total_until / total_given,
+        "cases_stopped": sum(r["stopped_until"] for r in rows), "cases": len(rows),
+        "same_verdicts": all(c["given"] == c["until"] for c in claims.values()),
+        "claims": claims,
+    }
+    (args.output_dir / "until_error.json").write_text(json.dumps(summary, indent=2) + "\n")
+    print(json.dumps({k: v for k, v in summary.items() if k != "claims"}, indent=2))
+    for row in rows:
+        print(f"{row['case']:32s} cpu {row['cpu_s_given']:7.1f} -> {row['cpu_s_until']:7.1f}"
+              f" avg {row['average_s_given']:.2f} -> {row['average_s_until']:.2f} s"
+              f" gamma0 {row['gamma0_given']:.3f} -> {row['gamma0_until']:.3f} ({row['gamma0_shift_in_err']:+.2f} err)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
