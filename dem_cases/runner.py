@@ -107,10 +107,12 @@ CONFIRM_CHECKS = 2
 """A run stops averaging once its errors are met at this many checks in a row.
 
 Stopping at the first check that meets them favours a check whose error
-estimate came out low: on synthetic series the 95% intervals of runs so
-stopped covered 0.81, against 0.89 for runs of a fixed length; two checks
-in a row gave 0.88, for a run 0.75 of the maximum long instead of 0.55
-(:func:`drumflow.campaign.stopping.sequential_coverage`, docs/dem.md)."""
+estimate came out low. On synthetic series with 3 frames of correlation
+time, the 95% intervals of runs so stopped covered 0.81-0.83, against
+0.87-0.90 for runs of the same lengths chosen blind; two checks in a row
+covered 0.85-0.87, for runs 0.57-0.85 of the maximum long instead of
+0.39-0.68 (:func:`drumflow.campaign.stopping.sequential_coverage`,
+``benchmarks/results/stopping_coverage.csv``, docs/dem.md)."""
 
 StopCheck = Callable[[Path, int], StopDecision]
 """Called with the run folder and a step: may the run stop averaging at that step, every frame up to it written?"""
