@@ -6,7 +6,9 @@ gamma0 to 5% and theta to 1%, at most the demo's 2.6 s). Up to its stop each
 run of the second follows the first's trajectory step for step (the decks
 differ only in ``phases.average``), so the comparison is paired. Writes
 ``benchmarks/results/until_error.csv`` (one row per case) and
-``until_error.json`` (the totals and each claim's verdict in both).
+``until_error.json`` (the totals, each claim's verdict in both, and the
+saving the same rule would have given for other targets, replayed from
+each run's recorded checks).
 
 Usage::
 
@@ -48,8 +50,15 @@ def _case_row(workdir: Path, case: str) -> dict:
     scene = json.loads((workdir / "results" / "render_deck" / case / "scene.json").read_text())["derived"]
     steps = scene["steps"]
     average = (diagnostics["steps_done"] - steps["fill"] - steps["transient"]) * scene["timestep_si"]
+    source = run / "fill_source.json"
+    fill_key = json.loads(source.read_text())["fill_key"] if source.exists() else None
+    fill_shared = fill_key is not None
     return {
+        "fill_key": fill_key,
         "cpu_s": dem_cpu(workdir, case, diagnostics),
+        # the work done, exact and free of the machine's load: grains x steps, the fill's only if run here
+        "particle_steps": diagnostics["atoms"] * (diagnostics["steps_done"] - (steps["fill"] if fill_shared else 0)),
+        "fill_particle_steps": diagnostics["atoms"] * steps["fill"] if fill_shared else 0,
         "check_cpu_s": stop.get("check_cpu_time_s", 0.0),
         "average_s": average,
         "stopped": bool(stop.get("stopped", False)),
@@ -59,6 +68,36 @@ def _case_row(workdir: Path, case: str) -> dict:
         "theta_deg": fit.get("theta_deg", math.nan),
         "theta_err_deg": fit.get("theta_err_deg", math.nan),
     }
+
+
+REPLAY_TARGETS = [{"gamma0": g, "theta": t} for g in (0.03, 0.05, 0.1) for t in (0.01, 0.015, 0.02, 0.03)]
+"""Targets the recorded checks are replayed against (each run's checks up to its stop; runs that ran to max hold
+every check, so any looser target than theirs is replayed exactly)."""
+
+
+def replay(diagnostics: dict, scene: dict, targets: dict, confirm: int = 2) -> int | None:
+    """The step at which the runner's rule would have stopped a run for `targets`, from its recorded checks.
+
+    None when the record cannot tell: the run stopped at its own target
+    before `targets` were met, so the later checks were never made.
+    """
+    stop = diagnostics["average_stop"]
+    total = scene["steps"]["total"]
+    streak = 0
+    for check in stop["checks"]:
+        errors = check.get("errors") or {}
+        met = check.get("steady") and all(errors.get(name) is not None and errors[name] <= limit
+                                          for name, limit in targets.items())
+        streak = streak + 1 if met else 0
+        if streak >= confirm and check["step"] < total:
+            return check["step"]
+    return total if not stop["stopped"] else None
+
+
+def _replayed_cpu(diagnostics: dict, scene: dict, cpu: float, step: int) -> float:
+    """The run's CPU up to `step`, its cost per step taken as even over the steps this attempt ran."""
+    first = max(diagnostics.get("resumed_from") or [0])  # a branched case ran from its shared fill's step
+    return cpu * (step - first) / (diagnostics["steps_done"] - first)
 
 
 def main(argv=None) -> int:
@@ -77,6 +116,7 @@ def main(argv=None) -> int:
             rows.append({
                 "case": name,
                 **{f"{k}_given": v for k, v in a.items() if k not in ("stopped", "met", "check_cpu_s")},
+                "steps_ratio": b["particle_steps"] / a["particle_steps"],
                 **{f"{k}_until": v for k, v in b.items()},
                 "cpu_ratio": b["cpu_s"] / a["cpu_s"],
                 "gamma0_shift_in_err": (b["gamma0"] - a["gamma0"]) / a["gamma0_err"],
@@ -91,6 +131,11 @@ def main(argv=None) -> int:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()} for row in rows)
+    # a shared fill's work once per fill (its cases all hold the same count)
+    fills = {(r["fill_key_given"], r["fill_particle_steps_given"]) for r in rows if r["fill_key_given"]}
+    fill_work = sum(work for _, work in fills)
+    steps_given = sum(r["particle_steps_given"] for r in rows) + fill_work
+    steps_until = sum(r["particle_steps_until"] for r in rows) + fill_work
     total_given = sum(r["cpu_s_given"] for r in rows)
     total_until = sum(r["cpu_s_until"] + r["check_cpu_s_until"] for r in rows)
     claims = {claim: {"given": row["verdict"], "until": until_verdicts.get(claim, {}).get("verdict", ""),
@@ -102,12 +147,32 @@ def main(argv=None) -> int:
         "cpu_s_until": total_until,
         "check_cpu_s_until": sum(r["check_cpu_s_until"] for r in rows),
         "cpu_ratio": total_until / total_given,
+        "particle_steps_given": steps_given, "particle_steps_until": steps_until,
+        "particle_steps_ratio": steps_until / steps_given,
         "cases_stopped": sum(r["stopped_until"] for r in rows), "cases": len(rows),
         "same_verdicts": all(c["given"] == c["until"] for c in claims.values()),
         "claims": claims,
     }
+    replays = []
+    for targets in REPLAY_TARGETS:
+        cpu, stopped, known = 0.0, 0, True
+        for name in sorted(until_cases):
+            case = until_cases[name]
+            diagnostics = json.loads((args.until / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
+            scene = json.loads((args.until / "results" / "render_deck" / case / "scene.json").read_text())["derived"]
+            step = replay(diagnostics, scene, targets)
+            if step is None:
+                known = False
+                break
+            stopped += step < scene["steps"]["total"]
+            cpu += _replayed_cpu(diagnostics, scene, next(r["cpu_s_until"] for r in rows if r["case"] == name), step)
+        if known:
+            replays.append({"targets": targets, "cpu_s": cpu, "cpu_ratio": cpu / total_given, "cases_stopped": stopped})
+    summary["replayed"] = replays
     (args.output_dir / "until_error.json").write_text(json.dumps(summary, indent=2) + "\n")
-    print(json.dumps({k: v for k, v in summary.items() if k != "claims"}, indent=2))
+    print(json.dumps({k: v for k, v in summary.items() if k not in ("claims", "replayed")}, indent=2))
+    for entry in replays:
+        print(f"replayed {entry['targets']}: cpu x{entry['cpu_ratio']:.2f}, {entry['cases_stopped']} cases stopped")
     for row in rows:
         print(f"{row['case']:32s} cpu {row['cpu_s_given']:7.1f} -> {row['cpu_s_until']:7.1f}"
               f" avg {row['average_s_given']:.2f} -> {row['average_s_until']:.2f} s"
