@@ -556,6 +556,7 @@ class _Checks:
     last: StopDecision | None = None
     cpu_s: float = 0.0
     streak: int = 0
+    group_cpu_s: float | None = None
 
     def due(self, step: int) -> int | None:
         """The check step that the thermo line at `step` makes due (its frame is written), if any."""
@@ -619,6 +620,9 @@ def _stream_run(command: list[str], rundir: Path, ke_limit: float, progress: Pro
                         break
                     due = checks.due(row.step) if checks is not None else None
                     if due is not None and checks.run(rundir, due, log) and row.step < checks.total:
+                        # mpirun dies without reaping its ranks, so their CPU never reaches this
+                        # process's accounting: read it from /proc before ending them
+                        checks.group_cpu_s = _process_group_cpu_s(process.pid)
                         _terminate(process)  # the errors are met: the rest of the averaging is not needed
                         break
                 elif line.startswith("WARNING"):  # errors go into the RunError message
@@ -880,7 +884,29 @@ def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: d
     started, cpu_before = time.monotonic(), _children_cpu_s()
     returncode, parsed, stopped = _stream_run(command, rundir, ke_limit,
                                               Progress(rundir.name, total, progress_stream), log, checks)
-    return returncode, parsed, stopped, time.monotonic() - started, _children_cpu_s() - cpu_before
+    cpu = _children_cpu_s() - cpu_before
+    if checks is not None and checks.group_cpu_s is not None:
+        cpu = max(cpu, checks.group_cpu_s)
+    return returncode, parsed, stopped, time.monotonic() - started, cpu
+
+
+def _process_group_cpu_s(pgid: int) -> float | None:
+    """User and system CPU seconds of the live processes in process group `pgid` (from /proc); None if unreadable."""
+    ticks = os.sysconf("SC_CLK_TCK")
+    total = 0.0
+    try:
+        entries = [entry for entry in os.listdir("/proc") if entry.isdigit()]
+    except OSError:
+        return None
+    for entry in entries:
+        try:
+            stat = Path(f"/proc/{entry}/stat").read_text()
+        except OSError:
+            continue  # gone meanwhile
+        fields = stat[stat.rindex(")") + 2:].split()  # after the command name, which may hold spaces
+        if int(fields[2]) == pgid:  # field 5 of stat: the process group
+            total += (int(fields[11]) + int(fields[12])) / ticks  # fields 14, 15: utime, stime
+    return total
 
 
 def _children_cpu_s() -> float:

@@ -653,3 +653,22 @@ def test_a_coarse_thermo_interval_makes_only_the_newest_check_due():
     assert checks.due(5) is None
     assert checks.due(25) == 20 and checks.steps == [30, 40]
     assert checks.due(40) == 40 and checks.steps == []
+
+
+def test_the_cpu_of_a_process_group_is_read_from_proc():
+    # two busy processes in one group, as mpirun's ranks: their CPU, which their parent never reaps when the
+    # runner ends the run at its errors, is counted from /proc before they are ended
+    busy = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.6: pass\ntime.sleep(30)"
+    lead = subprocess.Popen([sys.executable, "-c", busy], process_group=0)
+    other = subprocess.Popen([sys.executable, "-c", busy], process_group=lead.pid)
+    try:
+        deadline = time.monotonic() + 60
+        while (runner._process_group_cpu_s(lead.pid) or 0.0) < 1.2 and time.monotonic() < deadline:
+            time.sleep(0.1)
+        cpu = runner._process_group_cpu_s(lead.pid)
+        assert 1.2 <= cpu < 3.0  # both processes' 0.6 s (and their start-up), not one
+        assert runner._process_group_cpu_s(2**22 + 12345) == 0.0  # no such group
+    finally:
+        for process in (lead, other):
+            process.kill()
+            process.wait()
