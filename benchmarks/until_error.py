@@ -94,10 +94,10 @@ def replay(diagnostics: dict, scene: dict, targets: dict, confirm: int = 2) -> i
     return total if not stop["stopped"] else None
 
 
-def _replayed_cpu(diagnostics: dict, scene: dict, cpu: float, step: int) -> float:
-    """The run's CPU up to `step`, its cost per step taken as even over the steps this attempt ran."""
-    first = max(diagnostics.get("resumed_from") or [0])  # a branched case ran from its shared fill's step
-    return cpu * (step - first) / (diagnostics["steps_done"] - first)
+def _replayed_steps(diagnostics: dict, step: int) -> int:
+    """The run's particle-steps up to `step`, from its first step (a branched case's: its shared fill's)."""
+    first = max(diagnostics.get("resumed_from") or [0])
+    return diagnostics["atoms"] * (step - first)
 
 
 def main(argv=None) -> int:
@@ -119,8 +119,9 @@ def main(argv=None) -> int:
                 "steps_ratio": b["particle_steps"] / a["particle_steps"],
                 **{f"{k}_until": v for k, v in b.items()},
                 "cpu_ratio": b["cpu_s"] / a["cpu_s"],
-                "gamma0_shift_in_err": (b["gamma0"] - a["gamma0"]) / a["gamma0_err"],
-                "theta_shift_in_err": (b["theta_deg"] - a["theta_deg"]) / a["theta_err_deg"],
+                # the full run's value against the stopped run's claimed error: within it, as it should be?
+                "gamma0_shift_in_err": (b["gamma0"] - a["gamma0"]) / b["gamma0_err"],
+                "theta_shift_in_err": (b["theta_deg"] - a["theta_deg"]) / b["theta_err_deg"],
             })
         given_verdicts, until_verdicts = verdicts(args.given), verdicts(args.until)
     except (OSError, StopIteration, KeyError, ValueError) as exc:
@@ -155,7 +156,7 @@ def main(argv=None) -> int:
     }
     replays = []
     for targets in REPLAY_TARGETS:
-        cpu, stopped, known = 0.0, 0, True
+        work, stopped, known = fill_work, 0, True
         for name in sorted(until_cases):
             case = until_cases[name]
             diagnostics = json.loads((args.until / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
@@ -165,18 +166,22 @@ def main(argv=None) -> int:
                 known = False
                 break
             stopped += step < scene["steps"]["total"]
-            cpu += _replayed_cpu(diagnostics, scene, next(r["cpu_s_until"] for r in rows if r["case"] == name), step)
+            work += _replayed_steps(diagnostics, step)
         if known:
-            replays.append({"targets": targets, "cpu_s": cpu, "cpu_ratio": cpu / total_given, "cases_stopped": stopped})
+            replays.append({"targets": targets, "particle_steps": work, "particle_steps_ratio": work / steps_given,
+                            "cases_stopped": stopped})
     summary["replayed"] = replays
     (args.output_dir / "until_error.json").write_text(json.dumps(summary, indent=2) + "\n")
     print(json.dumps({k: v for k, v in summary.items() if k not in ("claims", "replayed")}, indent=2))
     for entry in replays:
-        print(f"replayed {entry['targets']}: cpu x{entry['cpu_ratio']:.2f}, {entry['cases_stopped']} cases stopped")
+        print(f"replayed {entry['targets']}: work x{entry['particle_steps_ratio']:.3f},"
+              f" {entry['cases_stopped']} cases stopped")
     for row in rows:
         print(f"{row['case']:32s} cpu {row['cpu_s_given']:7.1f} -> {row['cpu_s_until']:7.1f}"
               f" avg {row['average_s_given']:.2f} -> {row['average_s_until']:.2f} s"
-              f" gamma0 {row['gamma0_given']:.3f} -> {row['gamma0_until']:.3f} ({row['gamma0_shift_in_err']:+.2f} err)")
+              f" gamma0 {row['gamma0_given']:.3f} -> {row['gamma0_until']:.3f} ({row['gamma0_shift_in_err']:+.2f} err)"
+              f" theta {row['theta_deg_given']:.2f} -> {row['theta_deg_until']:.2f} ({row['theta_shift_in_err']:+.2f} err)"
+              f" work x{row['steps_ratio']:.2f}")
     return 0
 
 
