@@ -35,13 +35,17 @@ def test_a_second_workflow_on_a_running_results_folder_meets_snakemakes_lock(tmp
         second = run_snakemake(tmp_path, "--cores", "1", "--configfile", CONFIG, timeout=120)
         assert first.poll() is None, "the first workflow ended before the second one was tried"
     finally:
+        killed = False
         if first.poll() is None:
             os.killpg(first.pid, signal.SIGINT)
             try:
-                first.wait(timeout=60)
+                first.wait(timeout=180)  # a loaded machine once took over 60 s to stop its jobs
             except subprocess.TimeoutExpired:
-                os.killpg(first.pid, signal.SIGKILL)
+                os.killpg(first.pid, signal.SIGKILL)  # a killed Snakemake leaves its locks: say so below
                 first.wait()
+                killed = True
+    first_log = (tmp_path / "first.log").read_text()[-3000:]
+    assert not killed, f"the first workflow did not stop within 180 s of Ctrl-C: {first_log}"
     assert second.returncode == 1, second.stdout[-3000:]
     assert "Error: Directory cannot be locked." in second.stdout
     assert "It can be removed with the --unlock argument." in second.stdout
