@@ -52,7 +52,7 @@ from model.errors import ModelError
 from model.profile_fit import DEFAULT_WALL_MARGIN
 from model.rivals import STRESS_INPUT_COLUMNS, compare_profile_file
 
-__all__ = ["CASE_COLUMNS", "assemble_case_table", "judge_campaign", "judge_campaign_file", "prepare_case", "read_case_table",
+__all__ = ["CASE_COLUMNS", "assemble_case_table", "averaged_fraction", "judge_campaign", "judge_campaign_file", "prepare_case", "read_case_table",
            "scene_family", "write_case_table"]
 
 REQUIRED = ("case", "profiles", "omega", "H")
@@ -186,11 +186,33 @@ def assemble_case_table(cases: Sequence[Mapping], *, profiles: Sequence[str], be
     for case, profile, bench, diag in zip(cases, profiles, benchmarks, diagnostics, strict=True):
         with open(bench, newline="") as handle:
             cpu = float(list(csv.DictReader(handle, delimiter="\t"))[-1]["cpu_time"])
-        regime = json.loads(Path(diag).read_text()).get("flow_regime")
+        diagnostics_ = json.loads(Path(diag).read_text())
         own = [os.path.relpath(v, outdir) for v in variants if Path(v).parent.parent.name == case["case"]]
-        rows.append({**case, "profiles": os.path.relpath(profile, outdir), "cpu_s": cpu, "variants": own or None,
-                     "flow_regime": regime})
+        row = {**case, "profiles": os.path.relpath(profile, outdir), "cpu_s": cpu, "variants": own or None,
+               "flow_regime": diagnostics_.get("flow_regime")}
+        if row.get("average_fraction") is not None:
+            row["average_fraction"] = averaged_fraction(row["average_fraction"], diagnostics_.get("average_stop"))
+        rows.append(row)
     return rows
+
+
+def averaged_fraction(planned: float, average_stop: Mapping | None) -> float:
+    """The share of a run's steps spent averaging, for a run that may have stopped at its errors.
+
+    The workflow knows the planned share f = A / (A + N) before the run. A run
+    that averaged until its errors were met (``diagnostics.json``'s
+    ``average_stop``) averaged only r = ``average_time / average_time_max`` of
+    A, so its share is f r / (f r + 1 - f).
+
+    >>> averaged_fraction(0.5, {"average_time": 1.0, "average_time_max": 4.0})
+    0.2
+    >>> averaged_fraction(0.5, None)
+    0.5
+    """
+    if not average_stop or not average_stop.get("average_time_max"):
+        return planned
+    r = float(average_stop["average_time"]) / float(average_stop["average_time_max"])
+    return planned * r / (planned * r + 1.0 - planned)
 
 
 def _precondition(ok: bool, reason: str, **values) -> dict:

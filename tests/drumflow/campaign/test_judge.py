@@ -150,3 +150,18 @@ def test_the_workflow_case_table_reads_cpu_regime_and_variants(tmp_path):
                                outdir=tmp_path)
     assert rows == [{"case": "c1", "omega": 0.02, "H": 20.0, "profiles": "p.csv", "cpu_s": 12.5,
                      "variants": ["v/c1/gaussian_kernel/profiles.csv"], "flow_regime": "rolling"}]
+
+
+def test_a_run_stopped_at_its_errors_prices_the_averaging_it_did(tmp_path):
+    bench = tmp_path / "b.tsv"
+    bench.write_text("s\tcpu_time\n10\t100.0\n")
+    stopped = tmp_path / "d.json"
+    # planned: 4 s of averaging after 4 s of fill and transient, f = 1/2; it averaged 1 s of the 4.
+    stopped.write_text(json.dumps({"average_stop": {"average_time": 1.0, "average_time_max": 4.0, "stopped": True}}))
+    plain = tmp_path / "e.json"
+    plain.write_text("{}")
+    cases = [{"case": c, "omega": 0.02, "H": 20.0, "average_fraction": 0.5} for c in ("c1", "c2")]
+    rows = assemble_case_table(cases, profiles=["p1.csv", "p2.csv"], benchmarks=[str(bench)] * 2,
+                               diagnostics=[str(stopped), str(plain)], variants=[], outdir=tmp_path)
+    assert rows[0]["average_fraction"] == pytest.approx(1.0 / 5.0)  # 1 s of the 5 s it ran
+    assert rows[1]["average_fraction"] == 0.5
