@@ -45,7 +45,7 @@ rates in sqrt(g/d).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -855,6 +855,26 @@ def coarse_grain_dumps(
     -------
     DepthProfile
     """
+    frames, provenance = open_dumps(paths, geometry, reader)
+    total = provenance["dump_files"]
+    callback = None if progress is None else (lambda k: progress(k, total))
+    return coarse_grain(frames, geometry, settings, provenance=provenance, progress=callback)
+
+
+def open_dumps(paths: Sequence[str | Path], geometry: DrumGeometry,
+               reader: str = "auto") -> tuple[Iterator[DumpFrame], dict]:
+    """The frames of a run's dumps, read lazily, and the provenance a profile's sidecar records of them.
+
+    Every header is scanned first (:func:`~postproc.dumps.scan_dumps`), so a
+    damaged dump is refused before any frame is coarse-grained.
+
+    Returns
+    -------
+    frames : iterator of DumpFrame
+    provenance : dict
+        ``reader`` (the one resolved from ``"auto"``), ``dump_files``,
+        ``dump_first``, ``dump_last`` and ``atoms``.
+    """
     prefer = {"mdanalysis": "text", "pandas": "text", "binary": "binary"}.get(reader)
     files = expand_dump_paths(paths, prefer=prefer)
     headers = scan_dumps(files, geometry.dump_columns)
@@ -867,7 +887,4 @@ def coarse_grain_dumps(
         "dump_last": str(headers[-1].path),
         "atoms": headers[0].natoms,
     }
-    total = len(headers)
-    frames = read_dumps(files, reader=resolved, columns=geometry.dump_columns, headers=headers)
-    callback = None if progress is None else (lambda k: progress(k, total))
-    return coarse_grain(frames, geometry, settings, provenance=provenance, progress=callback)
+    return read_dumps(files, reader=resolved, columns=geometry.dump_columns, headers=headers), provenance

@@ -101,7 +101,7 @@ import pandas as pd
 from scipy.special import ndtr
 
 from postproc.contacts import ContactFrame, contact_layout, read_contacts
-from postproc.dumps import DumpFrame, expand_dump_paths, read_dumps, scan_dumps
+from postproc.dumps import DumpFrame
 from postproc.errors import PostprocError, SettingsError
 from postproc.geometry import DrumGeometry, FreeSurface, strip_sampled_width
 from postproc.kernels import Kernel, make_kernel, sphere_slab_volume, spread_to_bins
@@ -111,6 +111,7 @@ from postproc.profiles import (
     analyse_frame,
     coarse_grain,
     measure_drum,
+    open_dumps,
 )
 
 __all__ = [
@@ -478,6 +479,7 @@ def coarse_grain_stress_frames(
     profile: DepthProfile | None = None,
     pair_friction: float | None = None,
     wall_friction: float | None = None,
+    provenance: dict | None = None,
 ) -> tuple[DepthProfile, StressProfile]:
     """Measure the depth profiles and the stress from frames already read.
 
@@ -505,6 +507,9 @@ def coarse_grain_stress_frames(
         cone (:meth:`~postproc.contacts.ContactFrame.coulomb_limited_force_si`),
         which LIGGGHTS 3.8's lists need (``docs/stress.md``); None uses
         the forces as listed.
+    provenance : dict, optional
+        Where the frames came from (:func:`~postproc.profiles.open_dumps`),
+        for the profile's sidecar when the profile is computed here.
 
     Returns
     -------
@@ -523,7 +528,7 @@ def coarse_grain_stress_frames(
         raise SettingsError(f"density_si={density_si!r} must be a number > 0 (kg/m^3)")
     frames = list(frames)
     if profile is None:
-        profile = coarse_grain(frames, geometry, settings)
+        profile = coarse_grain(frames, geometry, settings, provenance=provenance)
     steps = [f.step for f in frames]
     if steps != [int(s) for s in profile.time_series["step"]]:
         raise StressError("the frames given are not those of the profile (their time steps differ)")
@@ -829,12 +834,8 @@ def coarse_grain_stress(
     -------
     (DepthProfile, StressProfile)
     """
-    prefer = {"mdanalysis": "text", "pandas": "text", "binary": "binary"}.get(reader)
-    files = expand_dump_paths(dump_paths, prefer=prefer)
-    headers = scan_dumps(files, geometry.dump_columns)
-    kinds = {h.kind for h in headers}
-    resolved = reader if reader != "auto" else ("binary" if kinds == {"binary"} else "mdanalysis")
-    frames = list(read_dumps(files, reader=resolved, columns=geometry.dump_columns, headers=headers))
+    frames, provenance = open_dumps(dump_paths, geometry, reader)
+    frames = list(frames)
     where = list(contact_paths) if contact_paths is not None else list(dump_paths)
     pair_columns = wall_columns = None
     if layout is not None:
@@ -844,7 +845,8 @@ def coarse_grain_stress(
     pair = read_contacts(where, "pair", pair_columns)
     wall = read_contacts(where, "wall", wall_columns) if walls else None
     return coarse_grain_stress_frames(frames, pair, geometry, density_si=density_si, settings=settings,
-                                      wall_contacts=wall, pair_friction=pair_friction, wall_friction=wall_friction)
+                                      wall_contacts=wall, pair_friction=pair_friction, wall_friction=wall_friction,
+                                      provenance=provenance)
 
 
 def write_stress_profile(profile: DepthProfile, stress: StressProfile, csv_path: str | Path) -> tuple[Path, Path]:

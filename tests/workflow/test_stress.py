@@ -119,6 +119,8 @@ def test_the_stress_profile_is_the_profile_with_the_stress_columns_appended(camp
     plain_sidecar = json.loads((results / "coarse_grain_profiles" / CONTACTS / "profiles.json").read_text())
     assert sidecar["theta_deg"] == plain_sidecar["theta_deg"] and sidecar["noise_floor"] == plain_sidecar["noise_floor"]
     assert sidecar["stress"]["frames_used"] >= 4 and sidecar["stress"]["end_walls"] == "measured"
+    provenance = ("reader", "dump_files", "dump_first", "dump_last", "atoms")
+    assert {k: sidecar[k] for k in provenance} == {k: plain_sidecar[k] for k in provenance}
     assert (campaign["workdir"] / "logs" / "coarse_grain_stress" / f"{CONTACTS}.log").is_file()
     assert (results / "benchmarks" / "coarse_grain_stress" / f"{CONTACTS}.tsv").is_file()
 
