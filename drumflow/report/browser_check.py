@@ -6,8 +6,10 @@ Chromium is driven through Selenium and Debian's ``chromium-driver`` (the
 W3C WebDriver protocol; Debian builds chromedriver from the same source as
 its chromium, so the two always match). The check clicks Cases > CASE >
 velocity profile and diagnostics, then Campaign > verdicts, fitted
-parameters, theta and cost, waits for each view's embedded figure or table,
-and saves ``report-<view>.png``. Every failure, Chromium dying at start-up
+parameters, theta and cost, and, when the report has a Rivals category (a
+case dumped its contact lists), its comparison table, profiles and mu(I);
+it waits for each view's embedded figure or table and saves
+``report-<view>.png``. Every failure, Chromium dying at start-up
 included, is a :class:`ReportCheckError`: one line and exit 2 on the
 command line.
 """
@@ -49,6 +51,13 @@ VIEWS = (
     ("campaign-cost", ("Campaign",), "CPU seconds per rule", "frames"),
 )
 """Each view: its screenshot name, the menu path, the result to open, and what it must show."""
+
+RIVAL_VIEWS = (
+    ("rivals-comparison", ("Rivals",), "Bonamy-Mills against local mu(I) and non-local fluidity", "frames"),
+    ("rivals-profiles", ("Rivals",), "the three models on the velocity profiles (log scale)", "images"),
+    ("rivals-mu-of-i", ("Rivals",), "mu against I, every case and depth", "images"),
+)
+"""The views of the ``Rivals`` category, which a report has only when a case dumped its contact lists."""
 
 _CLICK_JS = r"""
 window.__drumflow = {
@@ -154,8 +163,10 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
 
     The check opens the report, then the ``Cases`` category, the case `case`
     and its velocity profile and diagnostics, then the ``Campaign`` category
-    and its verdicts, parameter table, theta figure and cost table, saving a
-    screenshot of each view as ``report-<view>.png`` in `screenshot_dir`.
+    and its verdicts, parameter table, theta figure and cost table, then,
+    when the menu has a ``Rivals`` category, its comparison table, rival
+    profiles and mu(I) figure, saving a screenshot of each view as
+    ``report-<view>.png`` in `screenshot_dir`.
 
     Parameters
     ----------
@@ -205,7 +216,9 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
         run(_CLICK_JS)
         _screenshot(driver, screenshot_dir / "report-landing.png")
         seen["landing"] = run("return __drumflow.shown()")
-        for view, menu, row, kind in VIEWS:
+        rivals = run("return [...document.querySelectorAll('nav a, nav li, nav span')]"
+                     ".some(e => e.textContent.trim() === 'Rivals')")
+        for view, menu, row, kind in VIEWS + (RIVAL_VIEWS if rivals else ()):
             menu = [entry.format(case=case) for entry in menu]
             run("return __drumflow.home()")
             for entry in menu:

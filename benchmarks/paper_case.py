@@ -1,0 +1,123 @@
+"""One paper-scale case at the advised settings: its cost against the goal's 1.5 core-hours, and what it measured.
+
+Reads a finished workflow folder of one case (``benchmarks/paper_until_error.yaml``
+or ``benchmarks/paper_advised.yaml``) and writes one JSON: the estimates of
+``python -m dem_cases check`` for the scene as run and as ``config/paper.yaml``
+gives it, the CPU the run took (the runner's ``cpu_time_s``, LIGGGHTS and its
+ranks from the kernel's accounting) in core-hours, where an averaging run that
+stops at its errors stopped, whether the profile was steady, and the fitted
+quantities with their errors.
+
+Usage (the run takes about 45 min alone on two cores)::
+
+    .venv/bin/snakemake --cores 2 --configfile benchmarks/paper_until_error.yaml \\
+        --set-threads run_liggghts=2 --directory /work/paper-until-error \\
+        results/judge_campaign/paperuntil/campaign.json
+    .venv/bin/python benchmarks/paper_case.py /work/paper-until-error benchmarks/paper_until_error.yaml \\
+        -o benchmarks/results/advised/paper_until_error.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+GOAL_CORE_HOURS = 1.5
+"""The goal of issue 11: one paper-scale case within 1.5 core-hours."""
+
+
+def _estimate(scene_dict: dict) -> float:
+    from dem_cases.regimes import estimate_cost
+    from dem_cases.spec import parse_scene
+
+    return estimate_cost(parse_scene(scene_dict)).core_hours
+
+
+def _as_given(case_scene: dict) -> dict:
+    """The same case with config/paper.yaml's own phases (the settings the advice replaced)."""
+    import yaml
+
+    paper = yaml.safe_load((ROOT / "config" / "paper.yaml").read_text())
+    scene = json.loads(json.dumps(case_scene))
+    for group in paper["campaign"]["groups"]:
+        for dotted, value in (group.get("set") or {}).items():
+            if dotted.startswith("phases."):
+                scene["phases"][dotted.split(".", 1)[1]] = value
+    return scene
+
+
+def summarize(workdir: Path, config: str) -> dict:
+    """The summary of the single case of a finished workflow folder."""
+    runs = sorted((workdir / "results" / "run_liggghts").glob("*/diagnostics.json"))
+    if len(runs) != 1:
+        raise SystemExit(f"{workdir}: expected one finished run_liggghts case, found {len(runs)}")
+    case = runs[0].parent.name
+    diagnostics = json.loads(runs[0].read_text())
+    scene = json.loads((workdir / "results" / "render_deck" / case / "scene.json").read_text())
+    fit = json.loads((workdir / "results" / "fit_profile" / case / "fit.json").read_text())
+    values = fit.get("fit") or {}
+    creep = (values.get("regimes") or {}).get("exponential") or {}
+    stop = diagnostics.get("average_stop") or {}
+    cpu = float(diagnostics["cpu_time_s"])
+    bench = (workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv").read_text().splitlines()
+    snakemake_cpu = float(dict(zip(bench[0].split("\t"), bench[-1].split("\t"), strict=True))["cpu_time"])
+    nan = math.nan
+    return {
+        "config": config,
+        "case": case,
+        "phases": scene["scene"]["phases"],
+        "estimate_core_hours_most": _estimate(scene["scene"]),
+        "as_given_estimate_core_hours": _estimate(_as_given(scene["scene"])),
+        "goal_core_hours": GOAL_CORE_HOURS,
+        "cpu_time_s": cpu,
+        "core_hours": cpu / 3600.0,
+        "within_goal": cpu / 3600.0 <= GOAL_CORE_HOURS,
+        "snakemake_benchmark_cpu_time": snakemake_cpu,
+        "wall_time_s": diagnostics["wall_time_s"],
+        "nprocs": diagnostics["nprocs"],
+        "atoms": diagnostics["atoms"],
+        "steps_done": diagnostics["steps_done"],
+        "steps_total": diagnostics["steps_total"],
+        "average_stop": {k: stop.get(k) for k in ("until_error", "met", "stopped", "average_time", "average_time_max",
+                                                  "check_cpu_time_s")} if stop else None,
+        "checks": [{k: c.get(k) for k in ("step", "frames", "frames_used", "steady", "stop", "errors")} for c in stop.get("checks", [])],
+        "flow_regime": diagnostics.get("flow_regime"),
+        "steady": fit.get("steady"),
+        "steady_reason": fit.get("steady_reason"),
+        "status": fit.get("status"),
+        "gamma0": values.get("gamma0", nan),
+        "gamma0_err": values.get("gamma0_err", nan),
+        "lam": values.get("lam", nan),
+        "lam_err": values.get("lam_err", nan),
+        "theta_deg": fit.get("theta_deg", nan),
+        "theta_err_deg": fit.get("theta_err_deg", nan),
+        "decay_length": creep.get("decay_length", nan),
+        "decay_length_err": creep.get("decay_length_err", nan),
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("workdir", type=Path, help="the finished workflow folder of one case")
+    parser.add_argument("config", help="the campaign config it ran (recorded, not read)")
+    parser.add_argument("-o", "--output", type=Path, required=True)
+    args = parser.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    summary = summarize(args.workdir, args.config)
+    text = json.dumps(summary, indent=2, allow_nan=True) + "\n"
+    args.output.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.output.with_suffix(".tmp")
+    tmp.write_text(text)
+    tmp.replace(args.output)
+    print(f"{summary['case']}: {summary['core_hours']:.3f} core-hours (goal {GOAL_CORE_HOURS}), steady "
+          f"{summary['steady']}, gamma0 {summary['gamma0']:.4g} +- {summary['gamma0_err']:.2g}, theta "
+          f"{summary['theta_deg']:.4g} +- {summary['theta_err_deg']:.2g} deg")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
