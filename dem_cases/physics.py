@@ -12,7 +12,6 @@ are properties of :class:`dem_cases.spec.Scene`.
 import math
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
 
 GRAVITY_SI = 9.81
 """Standard gravity used in every deck (m/s^2)."""
@@ -245,6 +244,8 @@ def segment_half_angle(fill_fraction: float) -> float:
     if not 0.0 < fill_fraction < 1.0:
         msg = f"fill_fraction={fill_fraction!r} must be in (0, 1)"
         raise ValueError(msg)
+    from scipy.optimize import brentq  # here, not at the top: every deck and workflow job imports this module
+
     return brentq(lambda a: segment_fill(a) - fill_fraction, 0.0, math.pi, xtol=1e-14)
 
 
@@ -293,6 +294,8 @@ def fill_from_centroid(distance: float, *, drum_radius: float) -> float:
     if not 0.0 < ratio < segment_centroid_distance(1e-3):
         msg = f"distance={distance!r} must lie strictly inside the drum of radius {drum_radius!r}"
         raise ValueError(msg)
+    from scipy.optimize import brentq
+
     alpha = brentq(lambda a: segment_centroid_distance(a) - ratio, 1e-3, math.pi - 1e-9, xtol=1e-13)
     offset = (rho * math.cos(alpha) - 0.5) / drum_radius
     return segment_fill(math.acos(min(1.0, max(-1.0, offset))))

@@ -10,21 +10,31 @@ Nothing here imports Snakemake: the workflow's glue scripts call these
 functions, and so can a notebook.
 """
 
-from drumflow.campaign.cases import Case, apply_overrides, case_scene, expand_campaign, scene_file
-from drumflow.campaign.cost import cost_table
-from drumflow.campaign.errors import CampaignError
-from drumflow.campaign.fits import fit_across_cases
-from drumflow.campaign.verdicts import CLAIMS, judge_claims
+import importlib
 
-__all__ = [
-    "Case",
-    "CLAIMS",
-    "CampaignError",
-    "apply_overrides",
-    "case_scene",
-    "cost_table",
-    "expand_campaign",
-    "fit_across_cases",
-    "judge_claims",
-    "scene_file",
-]
+_EXPORTS = {
+    "Case": "cases",
+    "CLAIMS": "verdicts",
+    "CampaignError": "errors",
+    "apply_overrides": "cases",
+    "case_scene": "cases",
+    "cost_table": "cost",
+    "expand_campaign": "cases",
+    "fit_across_cases": "fits",
+    "judge_claims": "verdicts",
+    "scene_file": "cases",
+}
+"""Each name and the submodule it comes from: imported on first use (PEP 562), so that the Snakefile,
+which needs only the case table, does not import scipy.stats and pandas at every parse."""
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str):
+    if name in _EXPORTS:
+        return getattr(importlib.import_module(f"drumflow.campaign.{_EXPORTS[name]}"), name)
+    raise AttributeError(f"module 'drumflow.campaign' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -17,6 +17,7 @@ file the workflow documents and an installed package carries a copy
 """
 
 import copy
+import hashlib
 import itertools
 import json
 import math
@@ -33,7 +34,7 @@ from dem_cases.spec import SCENES_DIR, Scene, load_scene, parse_scene
 from drumflow.campaign.errors import CampaignError
 
 __all__ = ["CONFIG_SCHEMA", "Case", "advice_table", "apply_overrides", "case_scene", "check_campaign_config", "expand_campaign",
-           "load_campaign_config", "scene_file"]
+           "load_campaign_config", "scene_family", "scene_file"]
 
 CONFIG_SCHEMA = Path(__file__).with_name("config.schema.yaml")
 """The JSON schema (in YAML) of a workflow config."""
@@ -408,3 +409,20 @@ def load_campaign_config(path: str | Path, base_dir: str | Path = ".") -> dict:
         problem = " ".join(str(getattr(exc, "problem", None) or exc).split())
         raise CampaignError(f"{path}{where}: YAML syntax error: {problem}") from None
     return check_campaign_config(config, source=str(path), base_dir=base_dir)
+
+
+def scene_family(scene_data: Mapping) -> str:
+    """A short label for what a case's scene is apart from Omega, H, restitution, seed and numerical controls.
+
+    Cases with the same label share grains (but for their restitution), drum
+    walls and fill fraction: the independence claims and Eq. 17 compare
+    cases within one family. The phases' durations and the numerics (time
+    step, dump interval, packing used to size the fill) are left out: they
+    say how a case is run, not what it is.
+    """
+    data = json.loads(json.dumps(scene_data, default=str))
+    for key in ("seed", "phases", "numerics"):
+        data.pop(key, None)
+    for group, key in (("drum", "omega"), ("drum", "radius"), ("grains", "restitution")):
+        data.get(group, {}).pop(key, None)
+    return hashlib.sha1(json.dumps(data, sort_keys=True).encode()).hexdigest()[:8]

@@ -34,13 +34,13 @@ checked, and every claim of :data:`drumflow.campaign.verdicts.CLAIMS` judged.
 """
 
 import csv
-import hashlib
 import json
 import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from drumflow.campaign.cases import scene_family
 from drumflow.campaign.errors import CampaignError
 from drumflow.campaign.fits import fit_across_cases
 from drumflow.campaign.shapes import compare_forms, measure_case
@@ -63,23 +63,6 @@ CASE_COLUMNS = REQUIRED + OPTIONAL
 _NUMBERS = ("omega", "H", "restitution", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s", "average_fraction")
 _POSITIVE = ("omega", "H")
 PROFILE_FIELDS = ("z", "velocity_rel", "velocity_rel_err", "volume_fraction", "volume_fraction_err", "temperature")
-
-
-def scene_family(scene_data: Mapping) -> str:
-    """A short label for what a case's scene is apart from Omega, H, restitution, seed and numerical controls.
-
-    Cases with the same label share grains (but for their restitution), drum
-    walls and fill fraction: the independence claims and Eq. 17 compare
-    cases within one family. The phases' durations and the numerics (time
-    step, dump interval, packing used to size the fill) are left out: they
-    say how a case is run, not what it is.
-    """
-    data = json.loads(json.dumps(scene_data, default=str))
-    for key in ("seed", "phases", "numerics"):
-        data.pop(key, None)
-    for group, key in (("drum", "omega"), ("drum", "radius"), ("grains", "restitution")):
-        data.get(group, {}).pop(key, None)
-    return hashlib.sha1(json.dumps(data, sort_keys=True).encode()).hexdigest()[:8]
 
 
 def _number(text: str, column: str, where: str) -> float | None:

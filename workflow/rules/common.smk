@@ -11,7 +11,7 @@ from snakemake.exceptions import WorkflowError
 from dem_cases.fills import group_by_fill
 from dem_cases.schedule import plan_schedule
 from drumflow.campaign.cases import check_campaign_config
-from drumflow.campaign.judge import scene_family
+from drumflow.campaign.cases import scene_family
 from drumflow_base.errors import DrumflowError
 
 try:
