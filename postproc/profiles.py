@@ -53,7 +53,7 @@ import numpy as np
 import pandas as pd
 
 from drumflow_base.profile_table import PROFILE_COLUMNS
-from postproc.dumps import DumpFrame, read_dumps, scan_dumps, expand_dump_paths
+from postproc.dumps import DumpFrame, expand_dump_paths, read_dumps, scan_dumps
 from postproc.errors import EmptyStripError, SettingsError
 from postproc.geometry import (
     DrumGeometry,

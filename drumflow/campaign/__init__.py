@@ -27,7 +27,8 @@ _EXPORTS = {
 """Each name and the submodule it comes from: imported on first use (PEP 562), so that the Snakefile,
 which needs only the case table, does not import scipy.stats and pandas at every parse."""
 
-__all__ = sorted(_EXPORTS)
+__all__ = ["CLAIMS", "Case", "CampaignError", "apply_overrides", "case_scene", "cost_table", "expand_campaign",
+           "fit_across_cases", "judge_claims", "scene_file"]
 
 
 def __getattr__(name: str):

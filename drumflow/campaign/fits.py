@@ -16,7 +16,13 @@ import numpy as np
 
 from drumflow.campaign.errors import CampaignError
 from drumflow_base.profile_table import read_profile_table
-from model import ModelError, fit_flow_angle, fit_profiles_jointly, flowing_layer_thickness, select_fit_rows
+from model import (
+    ModelError,
+    fit_flow_angle,
+    fit_profiles_jointly,
+    flowing_layer_thickness,
+    select_fit_rows,
+)
 from model.fitting import MIN_POINTS
 
 __all__ = ["fit_across_cases"]

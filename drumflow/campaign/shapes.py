@@ -30,7 +30,12 @@ import math
 import numpy as np
 from scipy.optimize import least_squares
 
-from drumflow.campaign.statistics import Estimate, birge_scale, chi2_pvalue, weighted_polynomial
+from drumflow.campaign.statistics import (
+    Estimate,
+    birge_scale,
+    chi2_pvalue,
+    weighted_polynomial,
+)
 from model import select_fit_rows
 from model.regimes import SIGNIFICANCE
 

@@ -41,8 +41,8 @@ from scipy import stats
 from dem_cases.runner import StopDecision
 from drumflow_base.errors import DrumflowError
 from model import fit_profile_file
-from postproc.geometry import DrumGeometry
 from postproc.errors import SteadyStateError
+from postproc.geometry import DrumGeometry
 from postproc.profiles import ProfileSettings, coarse_grain_dumps
 from postproc.steady import block_mean, find_steady_window
 
