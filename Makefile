@@ -55,8 +55,9 @@ lint: $(STAMP)
 fmt: $(STAMP)
 	$(BIN)/snakefmt Snakefile workflow/
 
+# Two pytest-xdist workers by default; tests that share a DEM run or a campaign stay on one (tests/conftest.py).
 test: test-packages $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n $(CORES) --dist loadgroup --no-loadscope-reorder
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not dem and not workflow"

@@ -30,8 +30,49 @@ def pytest_report_header(config):
     return None
 
 
+HEAVY_FIRST = (
+    "tests/workflow/test_smoke.py",
+    "tests/workflow/test_slurm.py",
+    "tests/workflow/test_kill_anywhere.py",
+    "tests/workflow/test_stress.py",
+    "tests/dem_cases/test_runner.py",
+    "tests/postproc/test_dumps.py",
+    "tests/workflow/test_config.py",
+    "tests/workflow/test_locks.py",
+    "tests/dem_cases/test_fills.py",
+    "tests/workflow/test_shared_fills.py",
+    "tests/postproc/test_contacts.py",
+)
+"""The modules that take longest (``pytest --durations``), longest first: collected first, so that ``make
+test``'s workers (pytest-xdist, ``--dist loadgroup``) start them first and finish together."""
+
+_SHARED_SCOPES = ("class", "module", "package")
+
+
+def _shared_fixture_group(item) -> str | None:
+    """The module of a test that uses a class- or module-scoped fixture (a DEM run, a campaign), else None.
+
+    The tests sharing such a fixture go to one xdist worker, so that it is
+    built once; the others are spread one by one.
+    """
+    info = getattr(item, "_fixtureinfo", None)
+    if info is None:
+        return None
+    for name in item.fixturenames:
+        definitions = info.name2fixturedefs.get(name)
+        if definitions and definitions[-1].scope in _SHARED_SCOPES:
+            return item.nodeid.split("::", 1)[0]
+    return None
+
+
 def pytest_collection_modifyitems(config, items):
-    """Skip the tests that need LIGGGHTS when it is not installed, saying why."""
+    """Skip the tests that need LIGGGHTS when it is not installed, saying why; order and group for xdist."""
+    rank = {path: k for k, path in enumerate(HEAVY_FIRST)}
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::", 1)[0], len(rank)))  # stable: else as collected
+    for item in items:
+        group = _shared_fixture_group(item)
+        if group is not None:
+            item.add_marker(pytest.mark.xdist_group(group))
     if shutil.which("liggghts"):
         return
     skip = pytest.mark.skip(reason="liggghts is not on PATH (make install puts it there)")
