@@ -25,7 +25,7 @@ from drumflow_base.cli import ArgumentParser, run_cli
 from drumflow_base.errors import DrumflowError
 from drumflow_base.io import atomic_open, check_output_path
 
-__all__ = ["ReportCheckError", "check_report", "main"]
+__all__ = ["RIVAL_VIEWS", "VIEWS", "ReportCheckError", "check_report", "main"]
 
 CHROMIUM_FLAGS = (
     "--headless",
@@ -158,7 +158,7 @@ def _screenshot(driver, path: Path) -> None:
 
 
 def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chromium",
-                 chromedriver: str = "chromedriver") -> dict:
+                 chromedriver: str = "chromedriver", views: tuple | None = None) -> dict:
     """Open a Snakemake report in headless Chromium as a reader would, and screenshot what it shows.
 
     The check opens the report, then the ``Cases`` category, the case `case`
@@ -178,6 +178,10 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
         The case whose figures to open.
     chromium, chromedriver : str
         The browser and its WebDriver (Debian's ``chromium`` and ``chromium-driver``).
+    views : tuple, optional
+        The views to open, from :data:`VIEWS` and :data:`RIVAL_VIEWS`; default
+        every view of :data:`VIEWS`, and those of :data:`RIVAL_VIEWS` when the
+        menu has a ``Rivals`` category.
 
     Returns
     -------
@@ -216,15 +220,30 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
         run(_CLICK_JS)
         _screenshot(driver, screenshot_dir / "report-landing.png")
         seen["landing"] = run("return __drumflow.shown()")
-        rivals = run("return [...document.querySelectorAll('nav a, nav li, nav span')]"
-                     ".some(e => e.textContent.trim() === 'Rivals')")
-        for view, menu, row, kind in VIEWS + (RIVAL_VIEWS if rivals else ()):
-            menu = [entry.format(case=case) for entry in menu]
+        def open_menu(entries: list[str]) -> str | None:
+            """Click through the menu from home; the entry that was missing, if one was.
+
+            A report whose results fall in one category lists it under
+            ``Results`` only: the first entry is then looked for there too.
+            """
             run("return __drumflow.home()")
-            for entry in menu:
-                if not run("return __drumflow.clickText(arguments[0])", entry):
-                    raise ReportCheckError(f"{report_html}: no menu entry {entry!r}")
+            for k, entry in enumerate(entries):
+                found = run("return __drumflow.clickText(arguments[0])", entry)
+                if not found and k == 0 and run("return __drumflow.clickText('Results')"):
+                    time.sleep(0.3)
+                    found = run("return __drumflow.clickText(arguments[0])", entry)
+                if not found:
+                    return entry
                 time.sleep(0.3)
+            return None
+
+        if views is None:
+            views = VIEWS + (RIVAL_VIEWS if open_menu(["Rivals"]) is None else ())
+        for view, menu, row, kind in views:
+            menu = [entry.format(case=case) for entry in menu]
+            missing = open_menu(menu)
+            if missing is not None:
+                raise ReportCheckError(f"{report_html}: no menu entry {missing!r}")
             wait_for("return __drumflow.clickRow(arguments[0])", f"the result {row!r} under {' > '.join(menu)}", row)
             check = ("return __drumflow.shown().images.length > 0" if kind == "images"
                      else "return __drumflow.shown().frames.some(f => f.startsWith('data:text/html'))")

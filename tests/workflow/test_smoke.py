@@ -12,7 +12,6 @@ benchmarks, not asserted here.
 import json
 import os
 import re
-import shutil
 import signal
 import subprocess
 import time
@@ -180,21 +179,6 @@ def test_the_report_is_self_contained_and_holds_every_figure(smoke):
                   "theta against Omega (Eq. 14)", "R against H Omega^1/2 (Eq. 17)", "fitted parameters",
                   "CPU seconds per rule", "Fig. 2 theory curves"):
         assert label in report, label
-
-
-@pytest.fixture(scope="module")
-def chromium():
-    """Debian's chromium, installed here if missing and this is a Debian machine run as root."""
-    exe = shutil.which("chromium")
-    if exe is None and os.geteuid() == 0 and shutil.which("apt-get"):
-        env = {**os.environ, "DEBIAN_FRONTEND": "noninteractive"}
-        subprocess.run(["apt-get", "update"], capture_output=True, check=False)
-        subprocess.run(["apt-get", "install", "-y", "--no-install-recommends", "chromium"], capture_output=True,
-                       check=False, env=env)
-        exe = shutil.which("chromium")
-    if exe is None:
-        pytest.skip("chromium is not installed and could not be installed here (make chromium, as root on Debian)")
-    return exe
 
 
 def test_the_report_shows_its_figures_and_tables_in_chromium(smoke, chromium):

@@ -158,3 +158,18 @@ def test_comparison_csv_has_the_issues_columns_and_a_row_per_model(campaign):
     for name in ("rivals_profiles.png", "mu_of_I.png", "wall_share.png"):
         assert (out / name).read_bytes()[:8] == PNG
     assert "Bonamy-Mills against local mu(I)" in (out / "comparison.html").read_text()
+
+
+def test_the_rivals_views_of_the_report_show_in_chromium(campaign, chromium):
+    from drumflow.report.browser_check import RIVAL_VIEWS, check_report
+
+    workdir = campaign["workdir"]
+    # The report of what ran: the contact case up to the ranking (the plain case never ran, so no Cases views).
+    report = run_snakemake(workdir, f"results/rank_rivals/{CAMPAIGN}/comparison.csv", "--report", "results/report.html",
+                           "--cores", "1", "--configfile", str(workdir / "config.yaml"))
+    assert report.returncode == 0, report.stdout[-3000:]
+    seen = check_report(workdir / "results" / "report.html", workdir / "results", case=CONTACTS, chromium=chromium,
+                        views=RIVAL_VIEWS)
+    assert seen["rivals-comparison"]["frames"] and seen["rivals-profiles"]["images"]
+    assert seen["rivals-mu-of-i"]["images"]
+    assert (workdir / "results" / "report-rivals-profiles.png").stat().st_size > 10_000
