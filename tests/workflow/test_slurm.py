@@ -40,11 +40,14 @@ def cluster(tmp_path_factory):
 
 
 def test_one_smoke_case_runs_through_slurm_with_mpi_ranks_from_threads(cluster, tmp_path):
+    # The short phases of tests/workflow/kill_anywhere.py: what is tested is the plumbing, not the physics.
     config = write_config(tmp_path / "slurm.yaml", campaign={
-        "name": "slurm", "groups": [{"scene": "smoke", "label": "h10", "sweep": {"drum.omega": [0.03]}}]})
+        "name": "slurm", "set": {"phases.transient": {"seconds": 0.5}, "phases.average": {"seconds": 0.6}},
+        "groups": [{"scene": "smoke", "label": "h10", "sweep": {"drum.omega": [0.03]}}]})
+    # --jobs 4: the four jobs after LIGGGHTS are submitted together and found finished at one status check.
     result = run_snakemake(
         tmp_path, "--profile", str(REPO / "profiles" / "slurm"), "--configfile", str(config),
-        "--jobs", "2", "--set-threads", "run_liggghts=2",
+        "--jobs", "4", "--set-threads", "run_liggghts=2",
         "--default-resources", "slurm_partition=debug", "slurm_account=drumflow", "mem_mb=1000", "runtime=30",
         "--set-resources", "run_liggghts:mem_mb=1000", "coarse_grain_profiles:mem_mb=1000",
         "coarse_grain_variant:mem_mb=1000",
