@@ -545,9 +545,9 @@ def test_same_seed_reproduces_the_frames(killed_and_resumed, tmp_path):
 
 @pytest.mark.dem
 def test_a_full_disk_is_one_line_and_leaves_no_restart_to_resume_from(small_tmpfs):
-    # 300 KiB: the smoke run needs some 1.3 MB of dumps, and LIGGGHTS writes on, exiting 0, when they do not fit.
-    rundir = small_tmpfs(300 * 1024) / "run"
-    render_deck(load_scene(builtin_scene("smoke")), rundir)
+    # 300 KiB: the smoke run needs some 1.3 MB of dumps, and LIGGGHTS writes on, exiting 0, when they do not fit;
+    # with these shorter phases, some 0.6 MB.
+    rundir = _until_error_rundir(small_tmpfs(300 * 1024) / "run", {"seconds": 0.3}, transient=0.2)
     result = subprocess.run([sys.executable, "-m", "dem_cases", "run", str(rundir)],
                             capture_output=True, text=True, timeout=300, check=False)
     assert result.returncode == 2
