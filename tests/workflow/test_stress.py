@@ -9,7 +9,8 @@ campaign without contacts must plan neither. Then the contact case alone is
 run for real up to ``rank_rivals`` (one LIGGGHTS run, about 17 s): its
 stress profile must carry the stress columns after the profile's own, with
 the profile's numbers (the judge reads it in place of the profile), and
-``comparison.csv`` the issue's columns and one row per model.
+``comparison.csv`` the issue's columns and one row per model. The report of
+that run must show the Rivals views in Chromium.
 """
 
 import csv
