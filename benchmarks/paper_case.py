@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 
@@ -65,7 +64,8 @@ def summarize(workdir: Path, config: str) -> dict:
     cpu = float(diagnostics["cpu_time_s"])
     bench = (workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv").read_text().splitlines()
     snakemake_cpu = float(dict(zip(bench[0].split("\t"), bench[-1].split("\t"), strict=True))["cpu_time"])
-    nan = math.nan
+    nan = None  # what the fit did not give: null in the JSON
+    work = diagnostics["atoms"] * diagnostics["steps_done"]
     return {
         "config": config,
         "case": case,
@@ -78,6 +78,8 @@ def summarize(workdir: Path, config: str) -> dict:
         "within_goal": cpu / 3600.0 <= GOAL_CORE_HOURS,
         "snakemake_benchmark_cpu_time": snakemake_cpu,
         "wall_time_s": diagnostics["wall_time_s"],
+        "particle_steps": work,
+        "particle_steps_per_core_second": work / cpu,
         "nprocs": diagnostics["nprocs"],
         "atoms": diagnostics["atoms"],
         "steps_done": diagnostics["steps_done"],
@@ -108,14 +110,14 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     summary = summarize(args.workdir, args.config)
-    text = json.dumps(summary, indent=2, allow_nan=True) + "\n"
+    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
     args.output.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.output.with_suffix(".tmp")
     tmp.write_text(text)
     tmp.replace(args.output)
     print(f"{summary['case']}: {summary['core_hours']:.3f} core-hours (goal {GOAL_CORE_HOURS}), steady "
-          f"{summary['steady']}, gamma0 {summary['gamma0']:.4g} +- {summary['gamma0_err']:.2g}, theta "
-          f"{summary['theta_deg']:.4g} +- {summary['theta_err_deg']:.2g} deg")
+          f"{summary['steady']}, fit {summary['status']}, gamma0 {summary['gamma0']} +- {summary['gamma0_err']}, "
+          f"theta {summary['theta_deg']} +- {summary['theta_err_deg']} deg")
     return 0
 
 
