@@ -57,9 +57,15 @@ def summarize(workdir: Path, config: str) -> dict:
     case = runs[0].parent.name
     diagnostics = json.loads(runs[0].read_text())
     scene = json.loads((workdir / "results" / "render_deck" / case / "scene.json").read_text())
-    fit = json.loads((workdir / "results" / "fit_profile" / case / "fit.json").read_text())
-    values = fit.get("fit") or {}
-    creep = (values.get("regimes") or {}).get("exponential") or {}
+    fit_path = workdir / "results" / "fit_profile" / case / "fit.json"
+    if fit_path.exists():  # the case's own fit (Eq. 11)
+        fit = json.loads(fit_path.read_text())
+        values = fit.get("fit") or {}
+        creep = (values.get("regimes") or {}).get("exponential") or {}
+    else:  # a run to the campaign's verdicts only: the judge's record of the case
+        [fit] = [c for c in json.loads(next((workdir / "results" / "judge_campaign").glob("*/campaign.json"))
+                                       .read_text())["cases"] if c["case"] == case]
+        values = creep = fit
     stop = diagnostics.get("average_stop") or {}
     cpu = float(diagnostics["cpu_time_s"])
     bench = (workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv").read_text().splitlines()
