@@ -53,6 +53,21 @@ def resumable_step(rundir: Path) -> int | None:
     return None if restart is None else restart[0]
 
 
+def _fraction_done(rundir: Path) -> float:
+    """How far through its steps a run folder's LIGGGHTS has logged (1.0 when it cannot tell).
+
+    A case close to its end may finish while the interrupt is on its way (as
+    happened under two xdist workers), so only one at most 80% through is
+    interrupted.
+    """
+    try:
+        total = json.loads((rundir / "scene.json").read_text())["derived"]["steps"]["total"]
+    except (OSError, ValueError, KeyError):
+        return 1.0
+    rows, _, _ = merged_rows(previous_logs(rundir))
+    return (rows[-1].step / total) if rows else 0.0
+
+
 def _interrupt_mid_run(workdir: Path, timeout: float = 240.0) -> dict:
     """Start the smoke campaign and interrupt it once a case is done and another one half-way.
 
@@ -73,7 +88,7 @@ def _interrupt_mid_run(workdir: Path, timeout: float = 240.0) -> dict:
         while time.monotonic() < deadline:
             done = _finished_runs(log_path.read_text())
             running = [p for p in runs.glob("*") if p.name not in done and not (p / "diagnostics.json").exists()
-                       and resumable_step(p) is not None]
+                       and resumable_step(p) is not None and _fraction_done(p) < 0.8]
             if done and running:
                 os.killpg(process.pid, signal.SIGINT)
                 process.wait(timeout=60)
