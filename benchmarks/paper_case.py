@@ -20,9 +20,11 @@ Usage (the run takes about 45 min alone on two cores)::
 from __future__ import annotations
 
 import argparse
+import csv
 import json
-import sys
 from pathlib import Path
+
+from drumflow_base.io import write_json
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_CORE_HOURS = 1.5
@@ -40,13 +42,12 @@ def _as_given(case_scene: dict) -> dict:
     """The same case with config/paper.yaml's own phases (the settings the advice replaced)."""
     import yaml
 
+    from drumflow.campaign.cases import apply_overrides
+
     paper = yaml.safe_load((ROOT / "config" / "paper.yaml").read_text())
-    scene = json.loads(json.dumps(case_scene))
-    for group in paper["campaign"]["groups"]:
-        for dotted, value in (group.get("set") or {}).items():
-            if dotted.startswith("phases."):
-                scene["phases"][dotted.split(".", 1)[1]] = value
-    return scene
+    phases = {dotted: value for group in paper["campaign"]["groups"]
+              for dotted, value in (group.get("set") or {}).items() if dotted.startswith("phases.")}
+    return apply_overrides(case_scene, phases, source="config/paper.yaml")
 
 
 def summarize(workdir: Path, config: str) -> dict:
@@ -68,9 +69,8 @@ def summarize(workdir: Path, config: str) -> dict:
         values = creep = fit
     stop = diagnostics.get("average_stop") or {}
     cpu = float(diagnostics["cpu_time_s"])
-    bench = (workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv").read_text().splitlines()
-    snakemake_cpu = float(dict(zip(bench[0].split("\t"), bench[-1].split("\t"), strict=True))["cpu_time"])
-    nan = None  # what the fit did not give: null in the JSON
+    with (workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv").open(newline="") as handle:
+        snakemake_cpu = float(list(csv.DictReader(handle, delimiter="\t"))[-1]["cpu_time"])
     work = diagnostics["atoms"] * diagnostics["steps_done"]
     return {
         "config": config,
@@ -97,14 +97,15 @@ def summarize(workdir: Path, config: str) -> dict:
         "steady": fit.get("steady"),
         "steady_reason": fit.get("steady_reason"),
         "status": fit.get("status"),
-        "gamma0": values.get("gamma0", nan),
-        "gamma0_err": values.get("gamma0_err", nan),
-        "lam": values.get("lam", nan),
-        "lam_err": values.get("lam_err", nan),
-        "theta_deg": fit.get("theta_deg", nan),
-        "theta_err_deg": fit.get("theta_err_deg", nan),
-        "decay_length": creep.get("decay_length", nan),
-        "decay_length_err": creep.get("decay_length_err", nan),
+        # what the fit did not give is null in the JSON
+        "gamma0": values.get("gamma0"),
+        "gamma0_err": values.get("gamma0_err"),
+        "lam": values.get("lam"),
+        "lam_err": values.get("lam_err"),
+        "theta_deg": fit.get("theta_deg"),
+        "theta_err_deg": fit.get("theta_err_deg"),
+        "decay_length": creep.get("decay_length"),
+        "decay_length_err": creep.get("decay_length_err"),
     }
 
 
@@ -114,13 +115,9 @@ def main(argv=None) -> int:
     parser.add_argument("config", help="the campaign config it ran (recorded, not read)")
     parser.add_argument("-o", "--output", type=Path, required=True)
     args = parser.parse_args(argv)
-    sys.path.insert(0, str(ROOT))
     summary = summarize(args.workdir, args.config)
-    text = json.dumps(summary, indent=2, allow_nan=False) + "\n"
     args.output.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.output.with_suffix(".tmp")
-    tmp.write_text(text)
-    tmp.replace(args.output)
+    write_json(args.output, summary)
     print(f"{summary['case']}: {summary['core_hours']:.3f} core-hours (goal {GOAL_CORE_HOURS}), steady "
           f"{summary['steady']}, fit {summary['status']}, gamma0 {summary['gamma0']} +- {summary['gamma0_err']}, "
           f"theta {summary['theta_deg']} +- {summary['theta_err_deg']} deg")

@@ -243,9 +243,8 @@ def segment_half_angle(fill_fraction: float) -> float:
     if not 0.0 < fill_fraction < 1.0:
         msg = f"fill_fraction={fill_fraction!r} must be in (0, 1)"
         raise ValueError(msg)
-    from scipy.optimize import (
-        brentq,  # here, not at the top: every deck and workflow job imports this module
-    )
+    # Imported here, not at the top: every deck and workflow job imports this module.
+    from scipy.optimize import brentq
 
     return brentq(lambda a: segment_fill(a) - fill_fraction, 0.0, math.pi, xtol=1e-14)
 

@@ -169,12 +169,12 @@ def assemble_case_table(cases: Sequence[Mapping], *, profiles: Sequence[str], be
     for case, profile, bench, diag in zip(cases, profiles, benchmarks, diagnostics, strict=True):
         with open(bench, newline="") as handle:
             cpu = float(list(csv.DictReader(handle, delimiter="\t"))[-1]["cpu_time"])
-        diagnostics_ = json.loads(Path(diag).read_text())
+        run_diagnostics = json.loads(Path(diag).read_text())
         own = [os.path.relpath(v, outdir) for v in variants if Path(v).parent.parent.name == case["case"]]
         row = {**case, "profiles": os.path.relpath(profile, outdir), "cpu_s": cpu, "variants": own or None,
-               "flow_regime": diagnostics_.get("flow_regime")}
+               "flow_regime": run_diagnostics.get("flow_regime")}
         if row.get("average_fraction") is not None:
-            row["average_fraction"] = averaged_fraction(row["average_fraction"], diagnostics_.get("average_stop"))
+            row["average_fraction"] = averaged_fraction(row["average_fraction"], run_diagnostics.get("average_stop"))
         rows.append(row)
     return rows
 

@@ -39,33 +39,34 @@ def _finished_runs(log_text: str) -> list[str]:
     return sorted(cases[j] for j in finished if j in cases)
 
 
-def resumable_step(rundir: Path) -> int | None:
+def resumable_step(rundir: Path, rows=None) -> int | None:
     """The step a run folder would resume from if stopped now: its newest complete restart, by the runner's rule.
 
     A restart file counts only once LIGGGHTS has logged a thermo line at or
     after its step (:func:`dem_cases.runner.newest_complete_restart`): a run
     stopped before that starts again from step 0. What is on disk now stays
     on disk through the interrupt, so a step seen here is one the resumed
-    run starts from (or later).
+    run starts from (or later). `rows` are the folder's logged thermo rows,
+    if already read.
     """
-    rows, _, _ = merged_rows(previous_logs(rundir))
+    rows = merged_rows(previous_logs(rundir))[0] if rows is None else rows
     restart = newest_complete_restart(rundir, rows[-1].step if rows else -1)
     return None if restart is None else restart[0]
 
 
-def _fraction_done(rundir: Path) -> float:
-    """How far through its steps a run folder's LIGGGHTS has logged (1.0 when it cannot tell).
+def _interruptible(rundir: Path) -> bool:
+    """True when a run folder has a restart to resume from and is at most 80% through its steps.
 
     A case close to its end may finish while the interrupt is on its way (as
-    happened under two xdist workers), so only one at most 80% through is
+    happened under two xdist workers), so only one well short of it is
     interrupted.
     """
     try:
         total = json.loads((rundir / "scene.json").read_text())["derived"]["steps"]["total"]
     except (OSError, ValueError, KeyError):
-        return 1.0
+        return False
     rows, _, _ = merged_rows(previous_logs(rundir))
-    return (rows[-1].step / total) if rows else 0.0
+    return bool(rows) and rows[-1].step < 0.8 * total and resumable_step(rundir, rows) is not None
 
 
 def _interrupt_mid_run(workdir: Path, timeout: float = 240.0) -> dict:
@@ -88,7 +89,7 @@ def _interrupt_mid_run(workdir: Path, timeout: float = 240.0) -> dict:
         while time.monotonic() < deadline:
             done = _finished_runs(log_path.read_text())
             running = [p for p in runs.glob("*") if p.name not in done and not (p / "diagnostics.json").exists()
-                       and resumable_step(p) is not None and _fraction_done(p) < 0.8]
+                       and _interruptible(p)]
             if done and running:
                 os.killpg(process.pid, signal.SIGINT)
                 process.wait(timeout=60)
