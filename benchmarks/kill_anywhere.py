@@ -60,18 +60,18 @@ AIMS = (
     ("fit_profile", 0.0, 0.9),
     ("judge_campaign", 0.0, 0.9),
 )
-"""(rule, lo, hi): the kill comes between lo and hi of the rule's reference duration after it starts."""
+"""(rule, lo, hi): the kill comes once the rule's job has used between lo and hi of its CPU seconds in the reference."""
 
 
-def trial(index: int, rule: str, lo: float, hi: float, seconds: dict, rng: random.Random, base: Path,
+def trial(index: int, rule: str, lo: float, hi: float, cpu: dict, rng: random.Random, base: Path,
           config: Path, reference: Path) -> dict:
     """One kill aimed at `rule`, the run after it and the comparison with the reference."""
     for attempt in range(3):
         workdir = base / f"trial{index}-{rule}-{attempt}"
         shutil.rmtree(workdir, ignore_errors=True)
         workdir.mkdir(parents=True)
-        delay = rng.uniform(lo, hi) * seconds[rule] / (2**attempt)
-        landing = kill.kill_during(workdir, config, rule, delay, "killed.log")
+        aim = rng.uniform(lo, hi) * cpu[rule] / (2**attempt)
+        landing = kill.kill_during(workdir, config, rule, aim, "killed.log")
         if landing.landed:
             break
     after_kill = kill.unfinished_outputs(workdir, reference)
@@ -89,7 +89,7 @@ def trial(index: int, rule: str, lo: float, hi: float, seconds: dict, rng: rando
         "distance": kill.profile_distance(workdir, reference),
         "theta_deg": kill.profile(workdir)[1]["theta_deg"],
     }
-    print(f"trial {index} ({rule}): killed {landing.delay_s:.2f} s in, running {landing.running}, "
+    print(f"trial {index} ({rule}): killed {landing.delay_s:.2f} s in ({landing.cpu_s:.2f} CPU-s), running {landing.running}, "
           f"resumed from {out['resumed_from']}, identical {out['profiles_identical']}, "
           f"max pull {out['distance']['velocity_rel_pull_max']:.2f}; "
           f"unfinished: {len(after_kill)} after the kill, {len(out['unfinished_at_end'])} at the end", flush=True)
@@ -118,6 +118,7 @@ def main(argv=None) -> int:
         print(f"{name}: uninterrupted in {time.monotonic() - started:.0f} s", flush=True)
     reference = runs["seed1"]
     seconds = kill.rule_seconds(reference)
+    cpu = kill.rule_cpu_seconds(reference)
     names = [f"seed{s}" for s in seeds]
     scatter = {f"{a}-{b}": kill.profile_distance(runs[a], runs[b]) for i, a in enumerate(names) for b in names[i + 1:]}
     theta = {name: kill.profile(runs[name])[1]["theta_deg"] for name in names}
@@ -125,6 +126,7 @@ def main(argv=None) -> int:
         "campaign": {"case": kill.CASE, "config": yaml.safe_load(configs[1].read_text())},
         "kill_moments_seed": args.seed,
         "reference_rule_seconds": seconds,
+        "reference_rule_cpu_seconds": cpu,
         "uninterrupted_twice": {
             "profiles_identical": kill.same_bytes(reference, runs["seed1-again"]),
             "distance": kill.profile_distance(reference, runs["seed1-again"]),
@@ -133,7 +135,7 @@ def main(argv=None) -> int:
         "seed_theta_deg": theta,
         "seed_theta_sd_deg": float(np.std(list(theta.values()), ddof=1)),
         "reference_unfinished": kill.unfinished_outputs(reference),
-        "trials": [trial(i, rule, lo, hi, seconds, rng, base, configs[1], reference)
+        "trials": [trial(i, rule, lo, hi, cpu, rng, base, configs[1], reference)
                    for i, (rule, lo, hi) in enumerate(AIMS)],
     }
     for t in result["trials"]:

@@ -6,13 +6,18 @@ committed result). The campaign is one tiny case: the smoke drum (H = 10 d, 346
 grains) at Omega = 0.03 with a 0.5 s transient and a 0.6 s average, whose
 targets are its fit (``fit_profile``) and the campaign's verdicts
 (``judge_campaign``), so that its jobs are rendering, LIGGGHTS,
-coarse-graining and the two fits.
+coarse-graining and the two fits (no analysis variants).
 
-A kill is aimed from Snakemake's own log: the wanted rule's job has been
-logged as started, a delay drawn by the caller has passed, the job has not
-been logged as finished, and then the whole process group gets SIGKILL (the
-runner's LIGGGHTS dies with it, by PR_SET_PDEATHSIG). Read after the kill,
-the log says which jobs were running: that is where the kill landed.
+A kill is aimed by the job's own progress: the wanted rule's job has been
+logged as started in Snakemake's log, its processes (the rule's script and
+everything under it, LIGGGHTS included) have used the CPU seconds drawn by
+the caller, and then the whole process group gets SIGKILL (the runner's
+LIGGGHTS dies with it, by PR_SET_PDEATHSIG). CPU seconds, unlike wall
+seconds, are not stretched by whatever else the machine is running, so a
+moment drawn as a fraction of the uninterrupted run's CPU seconds for the
+rule (:func:`run_reference` measures them the same way) falls inside the
+job under any load. Read after the kill, the log says which jobs were
+running: that is where the kill landed.
 
 After each kill, :func:`unfinished_outputs` checks that no file looks
 finished when it is not: every output present must be whole (JSON that
@@ -49,8 +54,13 @@ DECK_FILES = ("in.drum", "in.resume", "physics.lmp", "rotate.lmp")
 
 
 def write_config(path: Path, seed: int = 1) -> Path:
-    """The one-case campaign: config/smoke.yaml at Omega = 0.03, shorter phases, the given seed."""
+    """The one-case campaign: config/smoke.yaml at Omega = 0.03, shorter phases, the given seed, no analysis variants.
+
+    Without variants every rule's script runs in one job at a time, which
+    :func:`job_cpu_seconds` needs to tell the jobs apart.
+    """
     config = yaml.safe_load((CONFIG_DIR / "smoke.yaml").read_text())
+    config["analysis_variants"] = {}
     config["campaign"] = {
         "name": CAMPAIGN,
         "set": {"phases.transient": {"seconds": 0.5}, "phases.average": {"seconds": 0.6}, "seed": seed},
@@ -92,11 +102,61 @@ def _processes_in(folder: Path) -> list[int]:
     return found
 
 
+_TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")
+
+
+def _process_table() -> dict[int, tuple[int, str, float]]:
+    """Every process now: its parent, its command line and the CPU seconds it has used (user and system)."""
+    table = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()  # after "pid (comm) ": state, ppid, ...
+        table[int(entry.name)] = (int(fields[1]), cmdline, (int(fields[11]) + int(fields[12])) * _TICK_S)
+    return table
+
+
+def job_cpu_seconds(root: int, stage: str) -> float | None:
+    """CPU seconds used so far by the job of rule `stage` under process `root` (None when none is running).
+
+    The job's processes are those below `root` whose command line runs the
+    rule's script (Snakemake runs ``workflow/scripts/<stage>.py`` as a copy
+    named ``.snakemake/scripts/tmp*.<stage>.py``), and all of theirs.
+    """
+    table = _process_table()
+    children: dict[int, list[int]] = {}
+    for pid, (ppid, _, _) in table.items():
+        children.setdefault(ppid, []).append(pid)
+    below, stack = set(), [root]
+    while stack:
+        for child in children.get(stack.pop(), []):
+            below.add(child)
+            stack.append(child)
+    job, stack = set(), [pid for pid in below if f".{stage}.py" in table[pid][1]]
+    if not stack:
+        return None
+    roots = [pid for pid in stack if table[pid][0] not in stack]
+    if len(roots) > 1:  # the campaign has no analysis variants, whose rule runs the same script
+        raise RuntimeError(f"{len(roots)} jobs run {stage}.py at once; cannot tell which to aim at")
+    while stack:
+        pid = stack.pop()
+        if pid not in job:
+            job.add(pid)
+            stack += children.get(pid, [])
+    return sum(table[pid][2] for pid in job)
+
+
 @dataclass
 class Kill:
     """Where one SIGKILL landed."""
 
     stage: str
+    cpu_s: float
     delay_s: float
     running: list[str]
     finished_rules: list[str]
@@ -109,10 +169,16 @@ class Kill:
         return self.stage in self.running
 
 
-def kill_during(workdir: Path, config: Path, stage: str, delay_s: float, log_name: str, timeout: float = 600.0) -> Kill:
-    """Start the workflow (or start it again), SIGKILL it `delay_s` after `stage` starts, and say where it landed.
+POLL_S = 0.02
+"""How often the job's CPU seconds and Snakemake's log are read while aiming or measuring."""
 
-    A workflow killed before is unlocked first, as a person would.
+
+def kill_during(workdir: Path, config: Path, stage: str, cpu_s: float, log_name: str, timeout: float = 600.0) -> Kill:
+    """Start the workflow (or start it again), SIGKILL it once `stage`'s job has used `cpu_s`, and say where it landed.
+
+    A workflow killed before is unlocked first, as a person would. Should
+    the job end before it has used `cpu_s`, the kill comes at once and
+    :attr:`Kill.landed` is false.
 
     Raises
     ------
@@ -136,8 +202,18 @@ def kill_during(workdir: Path, config: Path, stage: str, delay_s: float, log_nam
                 raise RuntimeError(msg)
             if time.monotonic() > deadline:
                 raise RuntimeError(f"{stage} did not start within {timeout:.0f} s")
-            time.sleep(0.05)
-        time.sleep(delay_s)
+            time.sleep(POLL_S)
+        stage_at = time.monotonic()
+        while True:
+            used = job_cpu_seconds(process.pid, stage)
+            if used is not None and used >= cpu_s:
+                break
+            if used is None and stage not in running_rules(log_path.read_text()):
+                break  # the job ended first: the kill will not land
+            if process.poll() is not None or time.monotonic() > deadline:
+                break
+            time.sleep(POLL_S)
+        delay = time.monotonic() - stage_at
         os.killpg(process.pid, signal.SIGKILL)
         process.wait()
     finally:
@@ -153,7 +229,7 @@ def kill_during(workdir: Path, config: Path, stage: str, delay_s: float, log_nam
         time.sleep(0.1)
     text = log_path.read_text()
     started, finished = jobs(text)
-    return Kill(stage=stage, delay_s=delay_s, running=running_rules(text),
+    return Kill(stage=stage, cpu_s=cpu_s, delay_s=delay, running=running_rules(text),
                 finished_rules=sorted(started[j] for j in finished if j in started), elapsed_s=elapsed,
                 survivors=survivors)
 
@@ -175,13 +251,44 @@ def run_again(workdir: Path, config: Path, log_name: str, timeout: float = 600.0
     return done.stdout
 
 
+REFERENCE_CPU_NAME = "reference_cpu_seconds.json"
+
+
 def run_reference(workdir: Path, config: Path, timeout: float = 600.0) -> str:
-    """The uninterrupted run."""
-    done = run_snakemake(workdir, *TARGETS, "--cores", "2", "--configfile", str(config), timeout=timeout)
-    (workdir / "reference.log").write_text(done.stdout)
-    if done.returncode != 0:
-        raise RuntimeError(f"the uninterrupted run failed:\n{done.stdout[-5000:]}")
-    return done.stdout
+    """The uninterrupted run; the CPU seconds each rule's job used go to ``reference_cpu_seconds.json``.
+
+    They are read as :func:`kill_during` reads them, every :data:`POLL_S`,
+    so they fall short of the truth by at most one poll's worth.
+    """
+    log_path = workdir / "reference.log"
+    command = snakemake_command(workdir, *TARGETS, "--cores", "2", "--configfile", str(config))
+    cpu: dict[str, float] = {}
+    with log_path.open("w") as log:
+        process = subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, start_new_session=True, cwd=workdir)
+    try:
+        deadline = time.monotonic() + timeout
+        while process.poll() is None:
+            if time.monotonic() > deadline:
+                raise RuntimeError(f"the uninterrupted run did not finish within {timeout:.0f} s")
+            for stage in set(running_rules(log_path.read_text())):
+                used = job_cpu_seconds(process.pid, stage)
+                if used is not None:
+                    cpu[stage] = max(cpu.get(stage, 0.0), used)
+            time.sleep(POLL_S)
+    finally:
+        if process.poll() is None:
+            os.killpg(process.pid, signal.SIGKILL)
+            process.wait()
+    output = log_path.read_text()
+    if process.returncode != 0:
+        raise RuntimeError(f"the uninterrupted run failed:\n{output[-5000:]}")
+    (workdir / REFERENCE_CPU_NAME).write_text(json.dumps(cpu, indent=1, sort_keys=True) + "\n")
+    return output
+
+
+def rule_cpu_seconds(workdir: Path) -> dict[str, float]:
+    """CPU seconds of each rule's job in the uninterrupted run of :func:`run_reference`."""
+    return json.loads((workdir / REFERENCE_CPU_NAME).read_text())
 
 
 def rule_seconds(workdir: Path) -> dict[str, float]:

@@ -2,9 +2,11 @@
 
 The checks and the campaign are in ``tests/workflow/kill_anywhere.py``. An
 uninterrupted run is the reference; a second run of the same config and
-seed is killed with SIGKILL a random time into run_liggghts, started again
-and killed a random time into coarse_grain_profiles or fit_profile, then
-run to the end. After each kill nothing under results/ may look finished
+seed is killed with SIGKILL at a random point of run_liggghts, started again
+and killed at a random point of coarse_grain_profiles or fit_profile, then
+run to the end. A point is a fraction of the CPU seconds the rule's job
+used in the reference, so that it falls inside the job whatever else the
+machine is running. After each kill nothing under results/ may look finished
 that is not; at the end the profile must equal the reference's byte for
 byte when LIGGGHTS ran from step 0 in one go (it is deterministic: two
 uninterrupted runs give the same bytes), and lie within the seed-to-seed
@@ -48,17 +50,17 @@ def test_killed_in_liggghts_and_in_the_profiles_or_a_fit_it_leaves_nothing_half_
     ref, config = reference
     seed = int(os.environ.get("DRUMFLOW_KILL_SEED", random.SystemRandom().randrange(2**31)))
     rng = random.Random(seed)
-    seconds = kill.rule_seconds(ref)
+    cpu = kill.rule_cpu_seconds(ref)
     where = f"(DRUMFLOW_KILL_SEED={seed} repeats these moments)"
 
-    first = kill.kill_during(tmp_path, config, "run_liggghts", rng.uniform(0.05, 0.7) * seconds["run_liggghts"],
+    first = kill.kill_during(tmp_path, config, "run_liggghts", rng.uniform(0.05, 0.7) * cpu["run_liggghts"],
                              "first.log")
     assert first.landed, f"run_liggghts had ended before the kill: {first} {where}"
     assert not first.survivors, f"processes outlived the kill: {first.survivors} {where}"
     assert kill.unfinished_outputs(tmp_path, ref) == [], where
 
     later = rng.choice(("coarse_grain_profiles", "fit_profile"))
-    second = kill.kill_during(tmp_path, config, later, rng.uniform(0.0, 0.6) * seconds[later], "second.log")
+    second = kill.kill_during(tmp_path, config, later, rng.uniform(0.0, 0.6) * cpu[later], "second.log")
     assert second.landed, f"{later} had ended before the kill: {second} {where}"
     assert kill.unfinished_outputs(tmp_path, ref) == [], where
 
