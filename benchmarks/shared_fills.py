@@ -164,11 +164,23 @@ def compare(on: dict, off: dict) -> dict:
     }
 
 
+def campaign_config(share_fills: bool, groups: list[str] | None = None) -> dict:
+    """``config/config.yaml`` with ``dem.share_fills`` set, and only the campaign groups labelled `groups` if given."""
+    config = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
+    config["dem"]["share_fills"] = share_fills
+    if groups is not None:
+        known = [group["label"] for group in config["campaign"]["groups"]]
+        unknown = sorted(set(groups) - set(known))
+        if unknown:
+            raise SystemExit(f"shared_fills.py: --groups: no group labelled {', '.join(unknown)} in "
+                             f"config/config.yaml (it has {', '.join(known)})")
+        config["campaign"]["groups"] = [g for g in config["campaign"]["groups"] if g["label"] in groups]
+    return config
+
+
 def write_off_config(path: Path) -> None:
     """``config/config.yaml`` with ``dem.share_fills: false``."""
-    config = yaml.safe_load((REPO / "config" / "config.yaml").read_text())
-    config["dem"]["share_fills"] = False
-    path.write_text(yaml.safe_dump(config, sort_keys=False))
+    path.write_text(yaml.safe_dump(campaign_config(False), sort_keys=False))
 
 
 def main(argv=None) -> int:
@@ -178,9 +190,19 @@ def main(argv=None) -> int:
     parser.add_argument("-o", "--output", type=Path, help="write the JSON here (default: print it)")
     parser.add_argument("--write-off-config", type=Path, metavar="YAML",
                         help="write config/config.yaml with dem.share_fills false to YAML, and stop")
+    parser.add_argument("--write-configs", type=Path, metavar="DIR",
+                        help="write DIR/on.yaml and DIR/off.yaml (config/config.yaml, sharing on and off), and stop")
+    parser.add_argument("--groups", type=lambda text: text.split(","), metavar="LABELS",
+                        help="with --write-configs: keep only these campaign groups (comma-separated labels)")
     args = parser.parse_args(argv)
     if args.write_off_config is not None:
         write_off_config(args.write_off_config)
+        return 0
+    if args.write_configs is not None:
+        args.write_configs.mkdir(parents=True, exist_ok=True)
+        for name, share in (("on", True), ("off", False)):
+            config = campaign_config(share, args.groups)
+            (args.write_configs / f"{name}.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
         return 0
     if args.shared is None or args.unshared is None:
         parser.error("give the two campaign folders")
