@@ -3,11 +3,13 @@
 Fills the drum of a scene once, then times the rotating phase from that
 restart on 1 and 2 processes, and with other neighbour-list settings than
 the deck's own, a few times each. Prints medians and their ratio to the
-deck's setting and writes every timing to a CSV.
+deck's setting and writes every timing to a CSV. ``--from-run`` times the
+deck of a finished run folder from its newest restart instead, which
+spares a big drum its fill.
 
 Usage::
 
-    .venv/bin/python benchmarks/dem_throughput.py [--scene dem_cases/scenes/default.yaml]
+    .venv/bin/python benchmarks/dem_throughput.py [--scene dem_cases/scenes/default.yaml | --from-run RUNDIR]
         [--steps 20000] [--repeats 3] [--only-deck] [-o benchmarks/results/dem_throughput.csv]
 
 The machine is shared and noisy: compare medians and ratios, not single runs.
@@ -16,6 +18,7 @@ The machine is shared and noisy: compare medians and ratios, not single runs.
 import argparse
 import csv
 import re
+import shutil
 import statistics
 import subprocess
 import sys
@@ -25,7 +28,7 @@ from pathlib import Path
 from dem_cases.deck import render_deck
 from dem_cases.logs import parse_log
 from dem_cases.physics import NEIGHBOR_SKIN
-from dem_cases.runner import liggghts_command, read_run_folder
+from dem_cases.runner import liggghts_command, read_run_folder, restart_files
 from dem_cases.spec import load_scene
 
 HERE = Path(__file__).resolve().parent
@@ -53,6 +56,23 @@ def fill_once(scene_path: Path, workdir: Path) -> tuple[Path, dict]:
     return workdir, read_run_folder(workdir)["derived"]
 
 
+def from_run(rundir: Path, workdir: Path) -> tuple[Path, dict]:
+    """A copy of a run folder's deck, with its newest restart standing in for the fill's."""
+    restarts = restart_files(rundir)
+    if not restarts:
+        raise SystemExit(f"dem_throughput.py: --from-run {rundir}: no restart file under {rundir / 'restart'}")
+    for name in ("scene.json", "in.drum", "in.resume", "physics.lmp", "rotate.lmp"):
+        shutil.copy2(rundir / name, workdir / name)
+    shutil.copytree(rundir / "meshes", workdir / "meshes")
+    for folder in ("dumps", "restart"):
+        (workdir / folder).mkdir()
+    derived = read_run_folder(workdir)["derived"]
+    shutil.copy2(restarts[-1][1], workdir / "restart" / f"drum.{derived['steps']['fill']}.restart")
+    (workdir / "rotate.turning").write_text((rundir / "rotate.lmp").read_text())
+    (workdir / "in.resume.orig").write_text((rundir / "in.resume").read_text())
+    return workdir, derived
+
+
 def time_variant(workdir: Path, derived: dict, nprocs: int, skin: float, neigh: str, steps: int) -> float:
     """Particle-steps per second of `steps` rotating steps from the fill restart."""
     d = derived["grain_diameter_si"]
@@ -75,6 +95,8 @@ def time_variant(workdir: Path, derived: dict, nprocs: int, skin: float, neigh: 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scene", type=Path, default=HERE.parent / "dem_cases/scenes/default.yaml")
+    parser.add_argument("--from-run", type=Path, metavar="RUNDIR",
+                        help="time this finished run folder's deck from its newest restart (no fill)")
     parser.add_argument("--steps", type=int, default=20000, help="rotating steps per timing")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--only-deck", action="store_true",
@@ -83,11 +105,14 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     with tempfile.TemporaryDirectory(prefix="drumflow-bench-") as tmp:
-        workdir, derived = fill_once(args.scene, Path(tmp))
-        # Keep the turning walls of the real deck; the fill run blanked rotate.lmp.
-        render_deck(load_scene(args.scene), Path(tmp) / "pristine")
-        (workdir / "rotate.turning").write_text((Path(tmp) / "pristine" / "rotate.lmp").read_text())
-        (workdir / "in.resume.orig").write_text((Path(tmp) / "pristine" / "in.resume").read_text())
+        if args.from_run is not None:
+            workdir, derived = from_run(args.from_run, Path(tmp))
+        else:
+            workdir, derived = fill_once(args.scene, Path(tmp))
+            # Keep the turning walls of the real deck; the fill run blanked rotate.lmp.
+            render_deck(load_scene(args.scene), Path(tmp) / "pristine")
+            (workdir / "rotate.turning").write_text((Path(tmp) / "pristine" / "rotate.lmp").read_text())
+            (workdir / "in.resume.orig").write_text((Path(tmp) / "pristine" / "in.resume").read_text())
         time_variant(workdir, derived, 1, NEIGHBOR_SKIN, "", args.steps // 4)  # warm the caches
         variants = [v for v in VARIANTS if v[0] == "deck"] if args.only_deck else VARIANTS
         rows = []
@@ -111,7 +136,8 @@ def main(argv=None) -> int:
                                  if r["variant"] == label and r["nprocs"] == nprocs)
 
     base = median("deck", 1)
-    print(f"\n{args.scene.name}: {derived['particle_count']} grains, {args.steps} rotating steps,"
+    source = args.from_run if args.from_run is not None else args.scene.name
+    print(f"\n{source}: {derived['particle_count']} grains, {args.steps} rotating steps,"
           f" {args.repeats} repeats; medians")
     print(f"{'variant':24s} {'np':>3s} {'M p-steps/s':>12s} {'vs deck np=1':>13s}")
     for label, nprocs, _, _ in variants:

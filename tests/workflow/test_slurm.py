@@ -44,14 +44,16 @@ def test_one_smoke_case_runs_through_slurm_with_mpi_ranks_from_threads(cluster, 
     config = write_config(tmp_path / "slurm.yaml", campaign={
         "name": "slurm", "set": {"phases.transient": {"seconds": 0.5}, "phases.average": {"seconds": 0.6}},
         "groups": [{"scene": "smoke", "label": "h10", "sweep": {"drum.omega": [0.03]}}]})
-    # --jobs 4: the four jobs after LIGGGHTS are submitted together and found finished at one status check.
+    # --jobs 4: the four jobs after LIGGGHTS are submitted together and found finished at one status check;
+    # status checks every 2 s rather than the default 10, as one job's wait for it is this test's cost.
     result = run_snakemake(
         tmp_path, "--profile", str(REPO / "profiles" / "slurm"), "--configfile", str(config),
         "--jobs", "4", "--set-threads", "run_liggghts=2",
         "--default-resources", "slurm_partition=debug", "slurm_account=drumflow", "mem_mb=1000", "runtime=30",
         "--set-resources", "run_liggghts:mem_mb=1000", "coarse_grain_profiles:mem_mb=1000",
         "coarse_grain_variant:mem_mb=1000",
-        "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "5",
+        "--slurm-status-command", "squeue", "--slurm-init-seconds-before-status-checks", "2",
+        "--seconds-between-status-checks", "2",
         timeout=420,
     )
     (tmp_path / "snakemake.log").write_text(result.stdout)
