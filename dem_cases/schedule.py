@@ -67,6 +67,16 @@ class Schedule:
         """The last step of the run."""
         return self.fill + self.transient + self.average
 
+    def averaging_share(self, branched: bool = False) -> float:
+        """The share of a run's own steps spent averaging (at most; a run may stop at its errors sooner).
+
+        A run branched from a shared fill (``dem.share_fills``) starts at the
+        fill's end, so its own steps, and its CPU seconds, are the transient and
+        the averaging only.
+        """
+        own = self.transient + self.average + (0 if branched else self.fill)
+        return self.average / own
+
     def to_dict(self) -> dict:
         """Plain data for ``scene.json``."""
         data = asdict(self)

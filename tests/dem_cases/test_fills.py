@@ -85,6 +85,16 @@ def test_the_dump_interval_counts_only_through_the_fill_steps(smoke_data):
         assert (fill_key(other) == fill_key(scene)) == same_steps, interval
 
 
+def test_a_branched_case_averages_a_larger_share_of_its_own_steps(smoke_data):
+    """The judge prices more averaging from this share of a run's CPU; a branched run's CPU has no fill in it."""
+    schedule = plan_schedule(_scene(smoke_data))
+    fill, transient, average = schedule.fill, schedule.transient, schedule.average
+    assert fill > 0 and average > 0
+    assert schedule.averaging_share() == pytest.approx(average / (fill + transient + average))
+    assert schedule.averaging_share(branched=True) == pytest.approx(average / (transient + average))
+    assert schedule.averaging_share(branched=True) > schedule.averaging_share()
+
+
 def test_a_hooke_contact_keys_its_stiffness_on_the_impact_speed(smoke_data):
     hooke = _scene(smoke_data, **{"grains.contact_model": "hooke"})
     assert fill_key(hooke) != fill_key(_scene(smoke_data))

@@ -91,8 +91,9 @@ def case_table():
 
     Its Omega and H, restitution, rotation-rate series (Eq. 14 is fitted per
     series), family (cases that share grains and walls, which the
-    independence claims and Eq. 17 compare) and the share of its steps spent
-    averaging (to price what would decide an inconclusive verdict).
+    independence claims and Eq. 17 compare) and the share of its own steps
+    spent averaging (to price what would decide an inconclusive verdict; a
+    case branched from a shared fill did not run the fill's steps).
     """
     rows = []
     for name in sorted(CASES):
@@ -106,7 +107,7 @@ def case_table():
                 "restitution": case.scene.grains.restitution,
                 "series": case.series,
                 "family": scene_family(case.scene.to_dict()),
-                "average_fraction": schedule.average / schedule.total,
+                "average_fraction": schedule.averaging_share(branched=name in CASE_FILL),
             }
         )
     return rows
