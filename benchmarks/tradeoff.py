@@ -267,6 +267,50 @@ def window_rows(decide: Path) -> list[dict]:
     return rows
 
 
+RUN_INTS = ("seed",)
+ANALYSIS_KNOBS = {"kernel": "kernels", "average_seconds": "windows", "end_wall_geometry": "walls"}
+"""Rows of tradeoff_runs.csv that are analysis choices or other campaigns, by knob, and where they go."""
+
+
+def _typed(value: str, name: str):
+    if name in RUN_INTS:
+        return int(value)
+    if name in ("case", "knob"):
+        return value
+    try:
+        return float(value)
+    except ValueError:
+        return value
+
+
+def read_runs(path: Path) -> dict[str, list[dict]]:
+    """The committed per-run rows (``tradeoff_runs.csv``), split as :func:`build_table` takes them.
+
+    Returns ``{"runs": ..., "kernels": ..., "windows": ..., "walls": ...}``;
+    numbers come back as floats (seeds as ints), empty cells are left out.
+    """
+    out = {"runs": [], "kernels": [], "windows": [], "walls": []}
+    with path.open(newline="") as handle:
+        for raw in csv.DictReader(handle):
+            row = {k: _typed(v, k) for k, v in raw.items() if v != ""}
+            out[ANALYSIS_KNOBS.get(row["knob"], "runs")].append(row)
+    return out
+
+
+def speed_control(added: list[dict], committed: list[dict]) -> float:
+    """This day's CPU seconds over the committed ones, from reference runs repeated with the same seed.
+
+    One rank of LIGGGHTS is deterministic, so a repeated reference seed does
+    the committed run's work step for step: the ratio of its cost is the
+    machine's, and the added runs' cost is divided by it to join the table.
+    """
+    then = {r["seed"]: r["cpu_s"] for r in committed if r["knob"] == "reference"}
+    ratios = [r["cpu_s"] / then[r["seed"]] for r in added if r["knob"] == "reference" and r["seed"] in then]
+    if not ratios:
+        raise ValueError("the added campaign repeats no committed reference seed, so its CPU cannot be scaled")
+    return float(np.median(ratios))
+
+
 def _group(rows: list[dict], knob: str, value) -> list[dict]:
     return sorted((r for r in rows if r["knob"] == knob and r["value"] == value), key=lambda r: r["case"])
 
@@ -470,20 +514,37 @@ def main(argv=None) -> int:
     parser.add_argument("--walls", type=Path, help="the -o folder of benchmarks/wall_geometry.py")
     parser.add_argument("--output-dir", type=Path, default=ROOT / "benchmarks" / "results")
     parser.add_argument("--tolerance", type=float, default=0.05, help="for the summary's verdicts (default 0.05)")
+    parser.add_argument("--from-runs", type=Path, metavar="CSV",
+                        help="start from these committed per-run rows (tradeoff_runs.csv) and add the runs of the"
+                             " campaign given (benchmarks/tradeoff_timestep.yaml), their CPU scaled by the"
+                             " reference seeds it repeats")
     args = parser.parse_args(argv)
+    speed = None
     try:
-        runs = collect_campaign(args.tradeoff, tradeoff_knob)
-        if args.ranks:
-            runs += collect_campaign(args.ranks, lambda case, scene: ("mpi_ranks", 2))
+        if args.from_runs is not None:
+            committed = read_runs(args.from_runs)
+            added = collect_campaign(args.tradeoff, tradeoff_knob)
+            speed = speed_control(added, committed["runs"])
+            runs = committed["runs"] + [{**r, "cpu_s": r["cpu_s"] / speed, "cpu_scale": speed}
+                                        for r in added if r["knob"] != "reference"]
+            kernels, windows, walls = committed["kernels"], committed["windows"], committed["walls"]
+        else:
+            runs = collect_campaign(args.tradeoff, tradeoff_knob)
+            if args.ranks:
+                runs += collect_campaign(args.ranks, lambda case, scene: ("mpi_ranks", 2))
         reference = _group(runs, "reference", "reference")
         if len(reference) < 2:
             raise ValueError("fewer than 2 reference runs")
-        kernels = kernel_rows(args.tradeoff, reference)
-        windows = window_rows(args.decide) if args.decide else []
-        walls = wall_rows(args.walls) if args.walls else []
+        if args.from_runs is None:
+            kernels = kernel_rows(args.tradeoff, reference)
+            windows = window_rows(args.decide) if args.decide else []
+            walls = wall_rows(args.walls) if args.walls else []
     except (OSError, KeyError, ValueError, StopIteration) as exc:
         print(f"error: {args.tradeoff}: not a finished tradeoff campaign ({exc})", file=sys.stderr)
         return 2
+    if speed is not None:
+        print(f"added runs: CPU divided by {speed:.3f}, the repeated reference seeds' cost now over then",
+              file=sys.stderr)
     table = build_table(runs, kernels, windows, walls)
     if any(r["knob"] == "youngs_modulus_pa" for r in table):
         table.append(steel_row(table))
@@ -492,8 +553,9 @@ def main(argv=None) -> int:
     plot_pareto(table, args.output_dir / "tradeoff.png")
     plot_shifts(table, args.output_dir / "tradeoff_shifts.png", args.tolerance)
     runs_path = args.output_dir / "tradeoff_runs.csv"
+    fields = list(dict.fromkeys(k for row in runs for k in row))
     with runs_path.open("w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(runs[0]))
+        writer = csv.DictWriter(handle, fieldnames=fields)
         writer.writeheader()
         for row in runs + kernels + windows + walls:
             writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
