@@ -276,10 +276,10 @@ def advise(scene: Scene, tolerance: float, quantities: Sequence[str] = DEFAULT_Q
     rows = table if isinstance(table, list) else read_table(table)
     advice = Advice(tolerance=tolerance, quantities=tuple(quantities), differences=_differences(scene))
     base_cost = estimate_cost(scene).core_seconds
-    candidates = []
+    candidates: list[list[Choice]] = []  # per knob, its admissible values, the cheapest first
     for knob, field_name in ADVISABLE.items():
         current = _scene_value(scene, knob)
-        best = None
+        admissible = []
         for row in rows:
             if row["knob"] != knob or not math.isfinite(row["cpu_ratio"]):
                 continue
@@ -304,26 +304,28 @@ def advise(scene: Scene, tolerance: float, quantities: Sequence[str] = DEFAULT_Q
                 continue
             if knob == "average_seconds" and float(value) >= current:
                 continue
-            if best is None or ratio < best.cost_ratio:
-                best = Choice(knob, current, choice_value, ratio, shifts)
-        if best is not None:
-            candidates.append(best)
-    # Combine, the largest saving first, while the summed bounds stay within the tolerance.
+            admissible.append(Choice(knob, current, choice_value, ratio, shifts))
+        if admissible:
+            candidates.append(sorted(admissible, key=lambda c: c.cost_ratio))
+    # Combine, the knob with the largest saving first, while the summed bounds stay within the tolerance;
+    # a knob whose cheapest value would pass them tries its next cheapest.
     combined = {q: (0.0, 0.0) for q in quantities}
-    for choice in sorted(candidates, key=lambda c: c.cost_ratio):
-        trial_bounds = {q: (combined[q][0] + min(0.0, choice.shifts[q][1]),
-                            combined[q][1] + max(0.0, choice.shifts[q][2])) for q in quantities}
-        if any(lo < -tolerance or hi > tolerance for lo, hi in trial_bounds.values()):
-            advice.rejected.append(f"{choice.knob} = {choice.value} as well: the summed 95% bounds would pass"
-                                   f" +-{tolerance:g}")
-            continue
-        try:
-            _apply(scene, _overrides(advice.choices + [choice]))
-        except SceneError as exc:
-            advice.rejected.append(f"{choice.knob} = {choice.value} with the others: {exc}")
-            continue
-        advice.choices.append(choice)
-        combined = trial_bounds
+    for values in sorted(candidates, key=lambda values: values[0].cost_ratio):
+        for choice in values:
+            trial_bounds = {q: (combined[q][0] + min(0.0, choice.shifts[q][1]),
+                                combined[q][1] + max(0.0, choice.shifts[q][2])) for q in quantities}
+            if any(lo < -tolerance or hi > tolerance for lo, hi in trial_bounds.values()):
+                advice.rejected.append(f"{choice.knob} = {choice.value} as well: the summed 95% bounds would pass"
+                                       f" +-{tolerance:g}")
+                continue
+            try:
+                _apply(scene, _overrides(advice.choices + [choice]))
+            except SceneError as exc:
+                advice.rejected.append(f"{choice.knob} = {choice.value} with the others: {exc}")
+                continue
+            advice.choices.append(choice)
+            combined = trial_bounds
+            break
     advice.combined = combined
     advised = _apply(scene, advice.overrides)
     advice.scene_core_s = base_cost

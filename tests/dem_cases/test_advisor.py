@@ -79,6 +79,17 @@ def test_knobs_combine_only_while_their_summed_bounds_stay_within_the_tolerance(
     assert any(line.startswith("combined: measured one knob at a time") for line in both.lines())
 
 
+def test_a_knob_whose_cheapest_value_does_not_combine_falls_back_to_its_next(default_scene):
+    table = [REFERENCE_ROW,
+             row("youngs_modulus_pa", 5.0e5, 0.3, rel=0.015, half=0.02),    # hi +0.035: cheapest, taken first
+             row("timestep_fraction", 0.18, 0.4, rel=0.02, half=0.02),      # hi +0.04: with it +0.075
+             row("timestep_fraction", 0.12, 0.5, rel=0.0, half=0.01)]       # hi +0.01: with it +0.045
+    advice = advise(reference_at_002(default_scene), 0.05, ["gamma0"], table=table)
+    assert advice.overrides == {"grains.youngs_modulus_pa": 5.0e5, "numerics.timestep_fraction": 0.12}
+    assert advice.combined["gamma0"] == pytest.approx((-0.015, 0.045))
+    assert any(text.startswith("timestep_fraction = 0.18 as well") for text in advice.rejected)
+
+
 def test_a_setting_that_breaks_the_scene_is_not_advised(default_scene):
     # Soft grains tighten the Hertz bound: 0.18 of the Rayleigh time is past it at E = 1e5 Pa.
     table = [REFERENCE_ROW, row("youngs_modulus_pa", 1.0e5, 0.2), row("timestep_fraction", 0.18, 0.4)]

@@ -1,22 +1,28 @@
-# One case of config/paper.yaml (Omega = 0.004 sqrt(g/d), 21,931 grains) at
-# the settings of benchmarks/paper_until_error.yaml (0.25 revolutions of
-# transient, then averaging until gamma0 is within 5% and theta within 1% at
-# two checks in a row, at most 4 s), with two changes:
-#   - one MPI rank instead of two: on this machine two ranks of this deck ran
-#     at 1.1e6 particle-steps per core-second on 2026-12-20 and one rank at
-#     the rate dem_throughput.py measures (docs/tradeoff.md, section 7);
+# The issue's goal run: one case of config/paper.yaml (Omega = 0.004
+# sqrt(g/d), 21,931 grains) at the advisor's settings for 15% on gamma0,
+# theta and the creep decay (python -m dem_cases advise
+# benchmarks/scenes/paper.yaml --tolerance 0.15: a time step of 0.15
+# Rayleigh times instead of 0.06, and 2 s of averaging instead of 10 s),
+# with what benchmarks/paper_until_error.yaml found this drum needs to be
+# steady, which the advice does not cover:
+#   - 0.25 revolutions of transient instead of 0.2;
+#   - averaging until gamma0 is within 5% and theta within 1% at two checks
+#     in a row, at most 4 s (twice the advised 2 s);
+# and two changes of cost alone:
 #   - a fill of 1.5 s instead of 3 s: the bed was at rest (kinetic energy
-#     1e-8 m g d per grain) by step 60,000 of the 3 s fill's 154,714, and the
-#     runner checks that the fill settled.
-# Run it on one rank with
-#   .venv/bin/snakemake --cores 1 --configfile benchmarks/paper_one_rank.yaml \
-#       --set-threads run_liggghts=1 fill_drum=1 --directory /work/paper-one-rank \
-#       results/judge_campaign/paperone/campaign.json
+#     1e-8 m g d per grain) by 1.2 s of the 3 s fill (docs/benchmarks.md),
+#     and the runner checks that the fill settled;
+#   - one MPI rank: one core-hour buys more particle-steps on one rank than
+#     on two (docs/benchmarks.md).
+# Run it with
+#   .venv/bin/snakemake --cores 1 --configfile benchmarks/paper_goal.yaml \
+#       --set-threads run_liggghts=1 --directory /work/paper-goal \
+#       results/judge_campaign/papergoal/campaign.json
 # and summarise it with
-#   .venv/bin/python benchmarks/paper_case.py /work/paper-one-rank benchmarks/paper_one_rank.yaml \
-#       -o benchmarks/results/advised/paper_one_rank.json
+#   .venv/bin/python benchmarks/paper_case.py /work/paper-goal benchmarks/paper_goal.yaml \
+#       -o benchmarks/results/advised/paper_goal.json
 campaign:
-  name: paperone
+  name: papergoal
   groups:
     - scene: default
       label: steel
@@ -37,6 +43,7 @@ campaign:
         phases.transient: {revolutions: 0.25}
         phases.average: {until_error: {gamma0: 0.05, theta: 0.01}, max: {seconds: 4.0}}
         numerics.dump_interval: {seconds: 0.07}
+        numerics.timestep_fraction: 0.15   # advised (docs/tradeoff.md, section 7); 0.06 as given
       sweep:
         drum.omega: [0.004]    # sqrt(g/d)
 
