@@ -107,7 +107,9 @@ def case_table():
                 "restitution": case.scene.grains.restitution,
                 "series": case.series,
                 "family": scene_family(case.scene.to_dict()),
-                "average_fraction": schedule.averaging_share(branched=name in CASE_FILL),
+                "average_fraction": schedule.averaging_share(
+                    branched=name in CASE_FILL
+                ),
             }
         )
     return rows
