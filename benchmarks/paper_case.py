@@ -39,15 +39,19 @@ def _estimate(scene_dict: dict) -> float:
 
 
 def _as_given(case_scene: dict) -> dict:
-    """The same case with config/paper.yaml's own phases (the settings the advice replaced)."""
+    """The same case with config/paper.yaml's own phases and time step (the settings the advice replaced)."""
     import yaml
 
+    from dem_cases.spec import builtin_scene
     from drumflow.campaign.cases import apply_overrides
 
     paper = yaml.safe_load((ROOT / "config" / "paper.yaml").read_text())
-    phases = {dotted: value for group in paper["campaign"]["groups"]
-              for dotted, value in (group.get("set") or {}).items() if dotted.startswith("phases.")}
-    return apply_overrides(case_scene, phases, source="config/paper.yaml")
+    [group] = paper["campaign"]["groups"]
+    given = {dotted: value for dotted, value in (group.get("set") or {}).items()
+             if dotted.startswith("phases.") or dotted == "numerics.timestep_fraction"}
+    base = yaml.safe_load(builtin_scene(group["scene"]).read_text())
+    given.setdefault("numerics.timestep_fraction", base["numerics"]["timestep_fraction"])
+    return apply_overrides(case_scene, given, source="config/paper.yaml")
 
 
 def summarize(workdir: Path, config: str) -> dict:
