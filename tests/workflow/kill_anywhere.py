@@ -105,20 +105,23 @@ def _processes_in(folder: Path) -> list[int]:
 _TICK_S = 1.0 / os.sysconf("SC_CLK_TCK")
 
 
-def _process_table() -> dict[int, tuple[int, str, float]]:
-    """Every process now: its parent, its command line and the CPU seconds it has used (user and system)."""
-    table = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        fields = stat[stat.rindex(")") + 2:].split()  # after "pid (comm) ": state, ppid, ...
-        table[int(entry.name)] = (int(fields[1]), cmdline, (int(fields[11]) + int(fields[12])) * _TICK_S)
-    return table
+def _stat(pid: str) -> tuple[int, float] | None:
+    """A process's parent and the CPU seconds it has used (user and system), or None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as handle:
+            stat = handle.read()
+    except OSError:
+        return None
+    fields = stat[stat.rindex(b")") + 2:].split()  # after "pid (comm) ": state, ppid, ...
+    return int(fields[1]), (int(fields[11]) + int(fields[12])) * _TICK_S
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as handle:
+            return handle.read().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
 
 
 def job_cpu_seconds(root: int, stage: str) -> float | None:
@@ -128,27 +131,28 @@ def job_cpu_seconds(root: int, stage: str) -> float | None:
     rule's script (Snakemake runs ``workflow/scripts/<stage>.py`` as a copy
     named ``.snakemake/scripts/tmp*.<stage>.py``), and all of theirs.
     """
-    table = _process_table()
+    stats = {int(pid): st for pid in os.listdir("/proc") if pid.isdigit() and (st := _stat(pid)) is not None}
     children: dict[int, list[int]] = {}
-    for pid, (ppid, _, _) in table.items():
+    for pid, (ppid, _) in stats.items():
         children.setdefault(ppid, []).append(pid)
-    below, stack = set(), [root]
+    below, stack = [], [root]
     while stack:
         for child in children.get(stack.pop(), []):
-            below.add(child)
+            below.append(child)
             stack.append(child)
-    job, stack = set(), [pid for pid in below if f".{stage}.py" in table[pid][1]]
-    if not stack:
+    matching = [pid for pid in below if f".{stage}.py" in _cmdline(pid)]
+    if not matching:
         return None
-    roots = [pid for pid in stack if table[pid][0] not in stack]
+    roots = [pid for pid in matching if stats[pid][0] not in matching]
     if len(roots) > 1:  # the campaign has no analysis variants, whose rule runs the same script
         raise RuntimeError(f"{len(roots)} jobs run {stage}.py at once; cannot tell which to aim at")
+    job, stack = set(), roots
     while stack:
         pid = stack.pop()
         if pid not in job:
             job.add(pid)
             stack += children.get(pid, [])
-    return sum(table[pid][2] for pid in job)
+    return sum(stats[pid][1] for pid in job)
 
 
 @dataclass
@@ -169,8 +173,9 @@ class Kill:
         return self.stage in self.running
 
 
-POLL_S = 0.02
-"""How often the job's CPU seconds and Snakemake's log are read while aiming or measuring."""
+POLL_S = 0.05
+"""How often the job's CPU seconds and Snakemake's log are read while aiming or measuring (a read costs about
+2 ms of CPU)."""
 
 
 def kill_during(workdir: Path, config: Path, stage: str, cpu_s: float, log_name: str, timeout: float = 600.0) -> Kill:
