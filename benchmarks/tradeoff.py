@@ -519,6 +519,8 @@ def main(argv=None) -> int:
                              " campaign given (benchmarks/tradeoff_timestep.yaml), their CPU scaled by the"
                              " reference seeds it repeats")
     args = parser.parse_args(argv)
+    if args.from_runs is not None and (args.ranks or args.decide or args.walls):
+        parser.error("--from-runs takes the ranks, decide and wall rows from its CSV: drop --ranks, --decide, --walls")
     speed = None
     try:
         if args.from_runs is not None:
