@@ -527,8 +527,10 @@ def main(argv=None) -> int:
             committed = read_runs(args.from_runs)
             added = collect_campaign(args.tradeoff, tradeoff_knob)
             speed = speed_control(added, committed["runs"])
-            runs = committed["runs"] + [{**r, "cpu_s": r["cpu_s"] / speed, "cpu_scale": speed}
-                                        for r in added if r["knob"] != "reference"]
+            new = [{**r, "cpu_s": r["cpu_s"] / speed, "cpu_scale": speed} for r in added if r["knob"] != "reference"]
+            # A run already in the CSV (this campaign added before) is replaced, not counted twice.
+            replaced = {r["case"] for r in new}
+            runs = [r for r in committed["runs"] if r["case"] not in replaced] + new
             kernels, windows, walls = committed["kernels"], committed["windows"], committed["walls"]
         else:
             runs = collect_campaign(args.tradeoff, tradeoff_knob)
