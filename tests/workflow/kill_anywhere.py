@@ -124,17 +124,24 @@ def _cmdline(pid: int) -> str:
         return ""
 
 
-def job_cpu_seconds(root: int, stage: str) -> float | None:
+def process_tree() -> tuple[dict[int, tuple[int, float]], dict[int, list[int]]]:
+    """One read of /proc: every process's parent and CPU seconds, and every process's children."""
+    stats = {int(pid): st for pid in os.listdir("/proc") if pid.isdigit() and (st := _stat(pid)) is not None}
+    children: dict[int, list[int]] = {}
+    for pid, (ppid, _) in stats.items():
+        children.setdefault(ppid, []).append(pid)
+    return stats, children
+
+
+def job_cpu_seconds(root: int, stage: str, tree=None) -> float | None:
     """CPU seconds used so far by the job of rule `stage` under process `root` (None when none is running).
 
     The job's processes are those below `root` whose command line runs the
     rule's script (Snakemake runs ``workflow/scripts/<stage>.py`` as a copy
     named ``.snakemake/scripts/tmp*.<stage>.py``), and all of theirs.
+    `tree` is a :func:`process_tree` already read, to look up several jobs in one read.
     """
-    stats = {int(pid): st for pid in os.listdir("/proc") if pid.isdigit() and (st := _stat(pid)) is not None}
-    children: dict[int, list[int]] = {}
-    for pid, (ppid, _) in stats.items():
-        children.setdefault(ppid, []).append(pid)
+    stats, children = process_tree() if tree is None else tree
     below, stack = [], [root]
     while stack:
         for child in children.get(stack.pop(), []):
@@ -275,8 +282,9 @@ def run_reference(workdir: Path, config: Path, timeout: float = 600.0) -> str:
         while process.poll() is None:
             if time.monotonic() > deadline:
                 raise RuntimeError(f"the uninterrupted run did not finish within {timeout:.0f} s")
+            tree = process_tree()
             for stage in set(running_rules(log_path.read_text())):
-                used = job_cpu_seconds(process.pid, stage)
+                used = job_cpu_seconds(process.pid, stage, tree)
                 if used is not None:
                     cpu[stage] = max(cpu.get(stage, 0.0), used)
             time.sleep(POLL_S)
