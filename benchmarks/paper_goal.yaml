@@ -5,7 +5,8 @@
 # Rayleigh times instead of 0.06, and 2 s of averaging instead of 10 s),
 # with what benchmarks/paper_until_error.yaml found this drum needs to be
 # steady, which the advice does not cover:
-#   - 0.25 revolutions of transient instead of 0.2;
+#   - 0.30 revolutions of transient instead of 0.2 (at 0.25 the bed was
+#     still drifting when the averaging ended: docs/tradeoff.md, section 7);
 #   - averaging until gamma0 is within 5% and theta within 1% at two checks
 #     in a row, at most 4 s (twice the advised 2 s);
 # and two changes of cost alone:
@@ -16,10 +17,10 @@
 #     on two (docs/benchmarks.md).
 # Run it with
 #   .venv/bin/snakemake --cores 1 --configfile benchmarks/paper_goal.yaml \
-#       --set-threads run_liggghts=1 --directory /work/paper-goal \
+#       --set-threads run_liggghts=1 --directory /work/paper-goal2 \
 #       results/judge_campaign/papergoal/campaign.json
 # and summarise it with
-#   .venv/bin/python benchmarks/paper_case.py /work/paper-goal benchmarks/paper_goal.yaml \
+#   .venv/bin/python benchmarks/paper_case.py /work/paper-goal2 benchmarks/paper_goal.yaml \
 #       -o benchmarks/results/advised/paper_goal.json
 campaign:
   name: papergoal
@@ -40,7 +41,7 @@ campaign:
         # The bed turns rigidly until it reaches its angle of repose, about
         # 0.6 rad of rotation (10 s at Omega = 0.001), then the flow settles:
         # 0.2 turns is 1.26 rad at every rate (docs/workflow.md).
-        phases.transient: {revolutions: 0.25}
+        phases.transient: {revolutions: 0.30}
         phases.average: {until_error: {gamma0: 0.05, theta: 0.01}, max: {seconds: 4.0}}
         numerics.dump_interval: {seconds: 0.07}
         numerics.timestep_fraction: 0.15   # advised (docs/tradeoff.md, section 7); 0.06 as given

@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from scipy.signal import lfilter
 
 from postproc.errors import SteadyStateError
 from postproc.steady import (
@@ -158,3 +159,33 @@ def test_window_given_start_and_errors():
         find_steady_window(ke, ke, start=46)
     with pytest.raises(SteadyStateError, match="blocks=1"):
         find_steady_window(ke, ke, start=0, n_blocks=1)
+
+
+def _ar1_batch(n, tau, count, rng):
+    """`count` stationary AR(1) series of `n` frames, unit variance, integrated correlation time `tau` frames."""
+    phi = (tau - 1) / (tau + 1)
+    noise = rng.standard_normal((count, n + 100)) * math.sqrt(1 - phi * phi)
+    return lfilter([1.0], [1.0, -phi], noise, axis=1)[:, 100:]  # the first 100 frames forget the zero start
+
+
+def _not_steady_rate(theta_decay, tau, rng, n=200, count=300):
+    """How often a run whose theta relaxes with `theta_decay` frames, then fluctuates, is called not steady."""
+    t = np.arange(n)
+    ke = 1.0 + 2.0 * np.exp(-t / 10) + 0.05 * _ar1_batch(n, tau, count, rng)
+    theta = 37.0 + 10.0 * np.exp(-t / theta_decay) + 0.3 * _ar1_batch(n, tau, count, rng)
+    return np.mean([not find_steady_window(ke[k], theta[k]).steady for k in range(count)])
+
+
+@pytest.mark.parametrize("tau", [1.0, 3.0, 6.0])
+def test_the_steady_flag_rarely_fires_on_a_run_steady_well_before_its_middle(tau):
+    """Its false alarms, counted: theta's transient is below the noise by frame ~55 of 200.
+
+    Measured: 2.5-6% over these correlation times (10% fails the test, four binomial standard errors above 5%).
+    """
+    assert _not_steady_rate(15.0, tau, np.random.default_rng(SEED)) <= 0.10
+
+
+@pytest.mark.parametrize(("theta_decay", "at_least"), [(40.0, 0.85), (60.0, 0.97)])
+def test_the_steady_flag_fires_on_a_transient_that_outlasts_half_the_run(theta_decay, at_least):
+    """Its power, counted: the transient is below the noise only by frame ~170 (decay 40) or ~260 (60) of 200."""
+    assert _not_steady_rate(theta_decay, 3.0, np.random.default_rng(SEED)) >= at_least
