@@ -10,6 +10,12 @@ campaign:
   groups:
     - scene: default
       label: h20
+      set:
+        # A quarter turn at every rate, instead of the scene's 1.6 s: at
+        # Omega = 0.01 those were 0.9 rad, and the bed still reached its
+        # angle of repose (about 0.6 rad of rigid turning), so that the run
+        # was not steady and theta_linear_in_omega had too few rates.
+        phases.transient: {revolutions: 0.25}
       sweep:
         drum.omega: [0.01, 0.02, 0.03, 0.04]    # sqrt(g/d)
     - scene: default
