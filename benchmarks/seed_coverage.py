@@ -1,0 +1,162 @@
+"""Does one run's gamma0 error bar cover what another seed of the same setting gives?
+
+Two measurements, both on runs already made:
+
+1. **Between seeds.** From the trade-off campaign's runs
+   (``benchmarks/results/tradeoff_runs.csv``: each run's gamma0 and the fit's
+   claimed error), every run of a setting with three or more seeds is
+   compared with the mean of that setting's other seeds. Its pull is the
+   difference over the claimed error of the run combined with that of the
+   others' mean. Honest errors give pulls of rms 1, 95% within 1.96.
+2. **Within a run.** Each run's steady window (from its profile sidecar) is
+   cut into four equal sub-windows; each is coarse-grained
+   (``python -m postproc profiles --start-frame --stop-frame``) and fitted
+   (``python -m model fit``). The standard error of the sub-windows' mean
+   gamma0, sd / 2, is set against the whole window's claimed error: that
+   checks the block errors of the time average alone.
+
+Usage::
+
+    .venv/bin/python benchmarks/seed_coverage.py \\
+        --runs /work/tradeoff-timestep-run 'tradeoff_timestep_timestep_fraction0.15_seed*'
+
+writes benchmarks/results/seed_coverage.json (``-o`` to change it). With no
+``--runs`` only the first measurement is made. The sub-window profiles go to
+a temporary folder.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import math
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from drumflow_base.io import atomic_open
+
+REPO = Path(__file__).resolve().parents[1]
+RUNS_CSV = REPO / "benchmarks" / "results" / "tradeoff_runs.csv"
+OUTPUT = REPO / "benchmarks" / "results" / "seed_coverage.json"
+SUB_WINDOWS = 4
+
+
+def between_seeds(runs: pd.DataFrame) -> dict:
+    """Leave-one-out pulls of each run's gamma0 from its setting's other seeds, in the claimed errors."""
+    pulls, settings = [], []
+    for (knob, value), group in runs.groupby(["knob", "value"], sort=True):
+        group = group.dropna(subset=["gamma0", "gamma0_claimed_err"])
+        n = len(group)
+        if n < 3:
+            continue
+        x = group["gamma0"].to_numpy(float)
+        err = group["gamma0_claimed_err"].to_numpy(float)
+        for i in range(n):
+            others = np.delete(np.arange(n), i)
+            combined = math.sqrt(err[i] ** 2 + np.mean(err[others] ** 2) / (n - 1))
+            pulls.append((x[i] - x[others].mean()) / combined)
+        settings.append({"knob": knob, "value": str(value), "seeds": n,
+                         "scatter_over_claimed": float(x.std(ddof=1) / math.sqrt(np.mean(err**2)))})
+    pulls = np.asarray(pulls)
+    ratios = np.array([s["scatter_over_claimed"] for s in settings])
+    return {
+        "source": str(RUNS_CSV.relative_to(REPO)),
+        "settings": len(settings), "runs": int(pulls.size),
+        "rms_pull": float(np.sqrt(np.mean(pulls**2))),
+        "coverage_95": float(np.mean(np.abs(pulls) < 1.96)),
+        "coverage_68": float(np.mean(np.abs(pulls) < 1.0)),
+        "scatter_over_claimed_median": float(np.median(ratios)),
+        "scatter_over_claimed_rms": float(np.sqrt(np.mean(ratios**2))),
+        "per_setting": settings,
+    }
+
+
+def _run(command: list[str]) -> None:
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        tail = (done.stderr or done.stdout).strip().splitlines()
+        sys.exit(f"seed_coverage: {' '.join(command[:4])} ... failed: {tail[-1] if tail else done.returncode}")
+
+
+def _fit(dumps: Path, rundir: Path, start: int, stop: int, out: Path) -> dict:
+    python = sys.executable
+    _run([python, "-m", "postproc", "profiles", str(dumps), "--scene", str(rundir),
+          "--start-frame", str(start), "--stop-frame", str(stop), "-o", str(out.with_suffix(".csv")), "-q"])
+    _run([python, "-m", "model", "fit", str(out.with_suffix(".csv")), "-o", str(out.with_suffix(".fit.json"))])
+    fit = json.loads(out.with_suffix(".fit.json").read_text())["fit"]
+    if fit is None:
+        sys.exit(f"seed_coverage: {out.with_suffix('.csv')} could not be fitted")
+    return fit
+
+
+def within_runs(workdir: Path, pattern: str) -> dict:
+    """Sub-window scatter of gamma0 against the whole window's claimed error, run by run."""
+    results = workdir / "results"
+    cases = sorted(p.name for p in (results / "run_liggghts").glob(pattern) if p.is_dir())
+    if not cases:
+        sys.exit(f"seed_coverage: no run folder matches {pattern!r} under {results / 'run_liggghts'}")
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="seed-coverage-") as tmp:
+        for k, case in enumerate(cases, 1):
+            sidecar = results / "coarse_grain_profiles" / case / "profiles.json"
+            if not sidecar.is_file():
+                sys.exit(f"seed_coverage: {sidecar} is missing: coarse-grain the run first")
+            window = json.loads(sidecar.read_text())["window"]
+            start, stop = int(window["start_frame"]), int(window["stop_frame"])
+            rundir = results / "run_liggghts" / case
+            whole = _fit(rundir / "dumps", rundir, start, stop, Path(tmp) / f"{case}.whole")
+            bounds = [start + (stop - start) * j // SUB_WINDOWS for j in range(SUB_WINDOWS + 1)]
+            subs = [_fit(rundir / "dumps", rundir, a, b, Path(tmp) / f"{case}.{j}")["gamma0"]
+                    for j, (a, b) in enumerate(itertools.pairwise(bounds))]
+            se = float(np.std(subs, ddof=1) / math.sqrt(SUB_WINDOWS))
+            rows.append({"case": case, "frames": [start, stop], "gamma0": whole["gamma0"],
+                         "gamma0_err": whole["gamma0_err"], "sub_window_gamma0": subs,
+                         "sub_window_se_over_claimed": se / whole["gamma0_err"]})
+            print(f"[{k}/{len(cases)}] {case}: gamma0 {whole['gamma0']:.4f} +- {whole['gamma0_err']:.4f};"
+                  f" sub-windows give +- {se:.4f}", flush=True)
+    ratios = np.array([r["sub_window_se_over_claimed"] for r in rows])
+    gamma0 = np.array([r["gamma0"] for r in rows])
+    claimed = np.array([r["gamma0_err"] for r in rows])
+    return {
+        "runs": str(workdir), "pattern": pattern, "sub_windows": SUB_WINDOWS,
+        "sub_window_se_over_claimed_rms": float(np.sqrt(np.mean(ratios**2))),
+        "sub_window_se_over_claimed_median": float(np.median(ratios)),
+        "seed_scatter_over_claimed": float(gamma0.std(ddof=1) / math.sqrt(np.mean(claimed**2))),
+        "per_run": rows,
+    }
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", nargs=2, metavar=("WORKDIR", "PATTERN"),
+                        help="a workflow folder and a glob of its run folders, for the sub-window measurement")
+    parser.add_argument("-o", "--output", type=Path, default=OUTPUT)
+    args = parser.parse_args(argv)
+    if not RUNS_CSV.is_file():
+        parser.error(f"{RUNS_CSV} is missing")
+    summary = {"between_seeds": between_seeds(pd.read_csv(RUNS_CSV))}
+    b = summary["between_seeds"]
+    print(f"between seeds: {b['runs']} runs of {b['settings']} settings; rms pull {b['rms_pull']:.2f},"
+          f" {b['coverage_95']:.0%} within 1.96 (95% if the claimed errors were whole)")
+    if args.runs:
+        workdir, pattern = Path(args.runs[0]), args.runs[1]
+        if not (workdir / "results" / "run_liggghts").is_dir():
+            parser.error(f"--runs {workdir}: no results/run_liggghts folder there")
+        summary["within_runs"] = w = within_runs(workdir, pattern)
+        print(f"within runs: sub-window scatter / claimed error, rms {w['sub_window_se_over_claimed_rms']:.2f}"
+              f" over {len(w['per_run'])} runs; their seed scatter / claimed {w['seed_scatter_over_claimed']:.2f}")
+    with atomic_open(args.output, "w") as handle:
+        json.dump(summary, handle, indent=1)
+        handle.write("\n")
+    print(f"wrote {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
