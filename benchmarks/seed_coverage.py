@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from drumflow.campaign.tradeoff import seed_pulls
 from drumflow_base.io import atomic_open
 
 REPO = Path(__file__).resolve().parents[1]
@@ -57,10 +58,7 @@ def between_seeds(runs: pd.DataFrame) -> dict:
             continue
         x = group["gamma0"].to_numpy(float)
         err = group["gamma0_claimed_err"].to_numpy(float)
-        for i in range(n):
-            others = np.delete(np.arange(n), i)
-            combined = math.sqrt(err[i] ** 2 + np.mean(err[others] ** 2) / (n - 1))
-            pulls.append((x[i] - x[others].mean()) / combined)
+        pulls.extend(seed_pulls(x, err))
         settings.append({"knob": knob, "value": str(value), "seeds": n,
                          "scatter_over_claimed": float(x.std(ddof=1) / math.sqrt(np.mean(err**2)))})
     pulls = np.asarray(pulls)

@@ -23,6 +23,8 @@ statistics:
   tolerance, by the verdicts' own rule (:func:`~drumflow.campaign.statistics.verdict_from_bounds`).
 * :func:`error_law`: the power law by which an error falls with the
   averaging time, fitted in log-log with its 95% interval.
+* :func:`seed_pulls`: whether one run's claimed error covers another
+  seed's value, from each run's leave-one-out pull.
 
 Examples
 --------
@@ -46,7 +48,7 @@ from scipy import stats
 from drumflow.campaign.statistics import CONFIDENCE, verdict_from_bounds
 
 __all__ = ["MIN_SEEDS", "POWER", "ErrorLaw", "Shift", "compare_to_reference", "error_law", "pooled_scatter",
-           "tolerance_verdict"]
+           "seed_pulls", "tolerance_verdict"]
 
 MIN_SEEDS = 5
 """Seeds a setting needs for its own scatter to be used (Welch); with fewer, the pooled scatter is."""
@@ -135,6 +137,45 @@ def pooled_scatter(groups: Iterable[np.ndarray]) -> tuple[float, int]:
     if dof == 0:
         return math.nan, 0
     return math.sqrt(squares / dof), dof
+
+
+def seed_pulls(values, claimed_errors) -> np.ndarray:
+    """Each run's distance from the mean of the other seeds, in its claimed error combined with theirs.
+
+    With `n` seeds of one setting, run `i`'s pull is
+    ``(x_i - mean(x_others)) / sqrt(e_i**2 + mean(e_others**2) / (n - 1))``.
+    If each claimed error is the whole error of its run, the pulls have
+    unit variance (rms 1, 95% within 1.96); a part of the run-to-run scatter
+    that the claimed errors miss makes them wider.
+
+    Parameters
+    ----------
+    values, claimed_errors : array_like of shape (n,)
+        One setting's runs; NaNs (failed fits) are dropped in pairs.
+
+    Returns
+    -------
+    ndarray
+        One pull per run; empty with fewer than three runs.
+
+    Examples
+    --------
+    >>> seed_pulls([1.0, 1.0, 4.0], [1.0, 1.0, 1.0]).round(3)
+    array([-1.225, -1.225,  2.449])
+    """
+    x = np.asarray(values, dtype=float)
+    e = np.asarray(claimed_errors, dtype=float)
+    if x.shape != e.shape or x.ndim != 1:
+        msg = f"values and claimed_errors must be 1-d of one length, not {x.shape} and {e.shape}"
+        raise ValueError(msg)
+    keep = np.isfinite(x) & np.isfinite(e)
+    x, e = x[keep], e[keep]
+    n = x.size
+    if n < 3:
+        return np.empty(0)
+    others_mean = (x.sum() - x) / (n - 1)
+    others_var = ((e**2).sum() - e**2) / (n - 1) / (n - 1)
+    return (x - others_mean) / np.sqrt(e**2 + others_var)
 
 
 def compare_to_reference(values, reference, *, pooled: tuple[float, int] | None = None,

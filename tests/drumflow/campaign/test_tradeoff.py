@@ -10,6 +10,7 @@ from drumflow.campaign.tradeoff import (
     compare_to_reference,
     error_law,
     pooled_scatter,
+    seed_pulls,
     tolerance_verdict,
 )
 
@@ -110,3 +111,26 @@ def test_error_law_recovers_the_inverse_square_root_and_its_interval_covers_it()
     assert 0.92 <= covered / 500 <= 0.98
     with pytest.raises(ValueError, match="3 or more positive points"):
         error_law([1.0, 2.0], [0.1, 0.07])
+
+
+@pytest.mark.parametrize(("claimed_over_true", "rms", "within"), [(1.0, 1.0, 0.95), (0.7, 1 / 0.7, 0.83)])
+def test_seed_pulls_are_unit_wide_for_whole_errors_and_wider_for_errors_that_miss_a_part(claimed_over_true, rms,
+                                                                                         within):
+    """Synthetic seeds with a known error: the pulls' rms and 95% coverage follow the claimed error's share."""
+    rng = np.random.default_rng(7)
+    pulls = []
+    for _ in range(TRIALS // 4):
+        n = int(rng.integers(3, 11))
+        true_err = rng.uniform(0.01, 0.03, n)
+        values = 0.5 + true_err * rng.standard_normal(n)
+        pulls.extend(seed_pulls(values, claimed_over_true * true_err))
+    pulls = np.asarray(pulls)
+    assert math.sqrt(np.mean(pulls**2)) == pytest.approx(rms, rel=0.04)
+    assert np.mean(np.abs(pulls) < 1.96) == pytest.approx(within, abs=0.015)
+
+
+def test_seed_pulls_drop_failed_fits_and_need_three_runs():
+    assert seed_pulls([1.0, np.nan, 1.0], [0.1, 0.1, 0.1]).size == 0
+    assert seed_pulls([1.0, 2.0, 3.0, np.nan], [0.1, 0.1, 0.1, 0.1]).size == 3
+    with pytest.raises(ValueError, match="one length"):
+        seed_pulls([1.0, 2.0, 3.0], [0.1, 0.1])
