@@ -56,8 +56,9 @@ fmt: $(STAMP)
 	$(BIN)/snakefmt Snakefile workflow/
 
 # Two pytest-xdist workers by default; tests that share a DEM run or a campaign stay on one (tests/conftest.py).
+# The twelve slowest steps are listed at the end, to keep the suite within its five minutes.
 test: test-packages $(STAMP)
-	$(BIN)/python -m pytest -n $(CORES) --dist loadgroup --no-loadscope-reorder
+	$(BIN)/python -m pytest -n $(CORES) --dist loadgroup --no-loadscope-reorder --durations=12
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not dem and not workflow"
