@@ -137,8 +137,10 @@ def verdict_from_bounds(lo: float, hi: float, prediction: float, tolerance: floa
 def decide_factor(estimate: Estimate, prediction: float, tolerance: float) -> float | None:
     """By how much the statistical variance must shrink for the interval to clear the nearer tolerance boundary.
 
-    Averaging k times longer (or over k times as many seeds) divides the
-    statistical variance by k when the errors fall as T^(-1/2). Returns None
+    Averaging over k times as many seeds divides the statistical variance by
+    k; averaging k times longer does so only for the part of it that a run's
+    own time average shows (between seeds the gamma0 of the default drum
+    scatters some 1.45 times its claimed error, docs/verdicts.md). Returns None
     when the systematic error alone keeps the interval across the boundary,
     so that no amount of averaging decides.
     """

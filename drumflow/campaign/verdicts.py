@@ -157,8 +157,9 @@ def _cost(cases: list[dict], factor: float) -> str:
     if not known:
         return f"{factor:.2g} times the averaging of the {len(cases)} case(s) used (their CPU time is not known here)"
     extra = sum((factor - 1.0) * c["cpu_s"] * (c.get("average_fraction") or 1.0) for c in known)
-    return (f"{factor:.2g} times the averaging time (or seeds) of the {len(cases)} case(s) used: about "
-            f"{extra / 3600.0:.2g} core-hours more at the measured cost of these cases")
+    return (f"{factor:.2g} times the seeds of the {len(cases)} case(s) used (averaging longer shrinks only the"
+            f" time-averaging part of the error, docs/verdicts.md): about {extra / 3600.0:.2g} core-hours more at"
+            f" the measured cost of these cases")
 
 
 def _decide(est: Estimate, prediction: float, tolerance: float, cases: list[dict]) -> str:
