@@ -153,13 +153,14 @@ def _fmt(est: Estimate, digits: int = 3) -> str:
 
 
 def _cost(cases: list[dict], factor: float) -> str:
+    """What `factor` times the seeds of `cases` costs: each new seed is a whole run, fill and transient included."""
     known = [c for c in cases if c.get("cpu_s")]
+    what = (f"{factor:.2g} times the seeds of the {len(cases)} case(s) used (averaging longer shrinks only the"
+            " time-averaging part of the error, docs/verdicts.md)")
     if not known:
-        return f"{factor:.2g} times the averaging of the {len(cases)} case(s) used (their CPU time is not known here)"
-    extra = sum((factor - 1.0) * c["cpu_s"] * (c.get("average_fraction") or 1.0) for c in known)
-    return (f"{factor:.2g} times the seeds of the {len(cases)} case(s) used (averaging longer shrinks only the"
-            f" time-averaging part of the error, docs/verdicts.md): about {extra / 3600.0:.2g} core-hours more at"
-            f" the measured cost of these cases")
+        return f"{what}; their CPU time is not known here"
+    extra = sum((factor - 1.0) * c["cpu_s"] for c in known)
+    return f"{what}: about {extra / 3600.0:.2g} core-hours more at the measured cost of these cases"
 
 
 def _decide(est: Estimate, prediction: float, tolerance: float, cases: list[dict]) -> str:
@@ -167,7 +168,7 @@ def _decide(est: Estimate, prediction: float, tolerance: float, cases: list[dict
     if factor is None:
         return (f"more averaging cannot decide: the systematic error of the analysis choices "
                 f"({est.sys_err:.2g}) alone spans the tolerance boundary; narrow the fit windows' spread")
-    return _cost(cases, factor) + " (errors assumed to fall as T^-1/2)"
+    return _cost(cases, factor) + " (errors assumed to fall as one over the square root of the seeds)"
 
 
 def _row(claim: Claim, settings: Settings, *, verdict: str, evidence: str, measured=None, uncertainty=None,

@@ -156,3 +156,17 @@ def test_the_concave_creep_of_the_committed_paper_scale_profile_is_seen(tmp_path
     row = {v["claim_id"]: v for v in result["verdicts"]}["creep_exponential"]
     assert row["verdict"] == "fails"
     assert row["measured"] < -0.3  # the decay rate grows with depth: ln v is concave
+
+
+def test_what_would_decide_costs_whole_runs_of_new_seeds():
+    """New seeds cost whole runs (fill and transient included), not the averaging share of the cases used."""
+    from drumflow.campaign.statistics import Estimate
+    from drumflow.campaign.verdicts import _decide
+
+    # 0.05 from the tolerance boundary with a statistical error of 0.05: the variance must fall by
+    # 0.05**2 / (0.05 / 1.96)**2 = 3.84, so k rounds to 3.8 and the cost is 2.84 x 3 core-hours.
+    cases = [{"cpu_s": 3600.0, "average_fraction": 0.5}, {"cpu_s": 7200.0, "average_fraction": 0.5}]
+    text = _decide(Estimate(0.15, 0.05, 0.0), 0.0, 0.1, cases)
+    assert text.startswith("3.8 times the seeds of the 2 case(s) used")
+    assert "about 8.5 core-hours more" in text
+    assert "averaging longer shrinks only the time-averaging part" in text
