@@ -10,8 +10,9 @@ Two measurements, both on runs already made:
    others' mean. Honest errors give pulls of rms 1, 95% within 1.96.
 2. **Within a run.** Each run's steady window (from its profile sidecar) is
    cut into four equal sub-windows; each is coarse-grained
-   (``python -m postproc profiles --start-frame --stop-frame``) and fitted
-   (``python -m model fit``). The standard error of the sub-windows' mean
+   (``python -m postproc profiles --start-frame --stop-frame``, with the
+   settings in the run's profile sidecar) and fitted (``python -m model fit``,
+   with the form and wall margin of the run's fit). The standard error of the sub-windows' mean
    gamma0, sd / 2, is set against the whole window's claimed error: that
    checks the block errors of the time average alone.
 
@@ -82,15 +83,35 @@ def _run(command: list[str]) -> None:
         sys.exit(f"seed_coverage: {' '.join(command[:4])} ... failed: {tail[-1] if tail else done.returncode}")
 
 
-def _fit(dumps: Path, rundir: Path, start: int, stop: int, out: Path) -> dict:
+#: The coarse-graining settings of a profile sidecar that ``python -m postproc profiles`` takes as flags.
+SETTING_FLAGS = ("strip_half_width", "kernel", "kernel_width", "spacing", "deep_depth", "wall_clearance",
+                 "rotation_fit", "fit_half_length", "column_width", "surface_reference", "z_top")
+
+
+def _fit(dumps: Path, rundir: Path, start: int, stop: int, out: Path, settings: dict, fit: dict) -> dict:
+    """Coarse-grain frames start..stop with the run's own settings, fit as its workflow did, return the fit."""
     python = sys.executable
-    _run([python, "-m", "postproc", "profiles", str(dumps), "--scene", str(rundir),
+    flags = [f"--{name.replace('_', '-')}={settings[name]}" for name in SETTING_FLAGS if settings.get(name) is not None]
+    _run([python, "-m", "postproc", "profiles", str(dumps), "--scene", str(rundir), *flags,
           "--start-frame", str(start), "--stop-frame", str(stop), "-o", str(out.with_suffix(".csv")), "-q"])
-    _run([python, "-m", "model", "fit", str(out.with_suffix(".csv")), "-o", str(out.with_suffix(".fit.json"))])
+    _run([python, "-m", "model", "fit", str(out.with_suffix(".csv")), "-o", str(out.with_suffix(".fit.json")),
+          f"--form={fit['form']}", f"--wall-margin={fit['wall_margin']}"])
     fit = json.loads(out.with_suffix(".fit.json").read_text())["fit"]
     if fit is None:
         sys.exit(f"seed_coverage: {out.with_suffix('.csv')} could not be fitted")
     return fit
+
+
+def _fit_settings(results: Path, case: str) -> dict:
+    """The form and wall margin the workflow fitted `case` with: from its fit record, else from its campaign's judge."""
+    fitted = results / "fit_profile" / case / "fit.json"
+    if fitted.is_file():
+        return json.loads(fitted.read_text())
+    for campaign in sorted((results / "judge_campaign").glob("*/campaign.json")):
+        judged = json.loads(campaign.read_text())
+        if any(c.get("case") == case for c in judged.get("cases", [])):
+            return {"form": judged["form"], "wall_margin": judged["wall_margin"]}
+    sys.exit(f"seed_coverage: neither {fitted} nor a judged campaign holding {case}: fit the run first")
 
 
 def within_runs(workdir: Path, pattern: str) -> dict:
@@ -105,12 +126,14 @@ def within_runs(workdir: Path, pattern: str) -> dict:
             sidecar = results / "coarse_grain_profiles" / case / "profiles.json"
             if not sidecar.is_file():
                 sys.exit(f"seed_coverage: {sidecar} is missing: coarse-grain the run first")
-            window = json.loads(sidecar.read_text())["window"]
-            start, stop = int(window["start_frame"]), int(window["stop_frame"])
+            meta = json.loads(sidecar.read_text())
+            fit = _fit_settings(results, case)
+            start, stop = int(meta["window"]["start_frame"]), int(meta["window"]["stop_frame"])
             rundir = results / "run_liggghts" / case
-            whole = _fit(rundir / "dumps", rundir, start, stop, Path(tmp) / f"{case}.whole")
+            args = (meta["settings"], fit)
+            whole = _fit(rundir / "dumps", rundir, start, stop, Path(tmp) / f"{case}.whole", *args)
             bounds = [start + (stop - start) * j // SUB_WINDOWS for j in range(SUB_WINDOWS + 1)]
-            subs = [_fit(rundir / "dumps", rundir, a, b, Path(tmp) / f"{case}.{j}")["gamma0"]
+            subs = [_fit(rundir / "dumps", rundir, a, b, Path(tmp) / f"{case}.{j}", *args)["gamma0"]
                     for j, (a, b) in enumerate(itertools.pairwise(bounds))]
             se = float(np.std(subs, ddof=1) / math.sqrt(SUB_WINDOWS))
             rows.append({"case": case, "frames": [start, stop], "gamma0": whole["gamma0"],
@@ -125,7 +148,8 @@ def within_runs(workdir: Path, pattern: str) -> dict:
         "runs": str(workdir), "pattern": pattern, "sub_windows": SUB_WINDOWS,
         "sub_window_se_over_claimed_rms": float(np.sqrt(np.mean(ratios**2))),
         "sub_window_se_over_claimed_median": float(np.median(ratios)),
-        "seed_scatter_over_claimed": float(gamma0.std(ddof=1) / math.sqrt(np.mean(claimed**2))),
+        "seed_scatter_over_claimed": (float(gamma0.std(ddof=1) / math.sqrt(np.mean(claimed**2)))
+                                      if len(rows) > 1 else None),
         "per_run": rows,
     }
 
@@ -148,7 +172,9 @@ def main(argv=None) -> int:
             parser.error(f"--runs {workdir}: no results/run_liggghts folder there")
         summary["within_runs"] = w = within_runs(workdir, pattern)
         print(f"within runs: sub-window scatter / claimed error, rms {w['sub_window_se_over_claimed_rms']:.2f}"
-              f" over {len(w['per_run'])} runs; their seed scatter / claimed {w['seed_scatter_over_claimed']:.2f}")
+              f" over {len(w['per_run'])} run(s)"
+              + ("" if w["seed_scatter_over_claimed"] is None
+                 else f"; their seed scatter / claimed {w['seed_scatter_over_claimed']:.2f}"))
     with atomic_open(args.output, "w") as handle:
         json.dump(summary, handle, indent=1)
         handle.write("\n")
