@@ -13,8 +13,8 @@ Two measurements, both on runs already made:
    (``python -m postproc profiles --start-frame --stop-frame``, with the
    settings in the run's profile sidecar) and fitted (``python -m model fit``,
    with the form and wall margin of the run's fit). The standard error of the sub-windows' mean
-   gamma0, sd / 2, is set against the whole window's claimed error: that
-   checks the block errors of the time average alone.
+   gamma0 (and theta), sd / 2, is set against the whole window's claimed
+   error: that checks the block errors of the time average alone.
 
 Usage::
 
@@ -89,17 +89,19 @@ SETTING_FLAGS = ("strip_half_width", "kernel", "kernel_width", "spacing", "deep_
 
 
 def _fit(dumps: Path, rundir: Path, start: int, stop: int, out: Path, settings: dict, fit: dict) -> dict:
-    """Coarse-grain frames start..stop with the run's own settings, fit as its workflow did, return the fit."""
+    """Coarse-grain frames start..stop with the run's own settings and fit as its workflow did: gamma0 and theta."""
     python = sys.executable
     flags = [f"--{name.replace('_', '-')}={settings[name]}" for name in SETTING_FLAGS if settings.get(name) is not None]
     _run([python, "-m", "postproc", "profiles", str(dumps), "--scene", str(rundir), *flags,
           "--start-frame", str(start), "--stop-frame", str(stop), "-o", str(out.with_suffix(".csv")), "-q"])
     _run([python, "-m", "model", "fit", str(out.with_suffix(".csv")), "-o", str(out.with_suffix(".fit.json")),
           f"--form={fit['form']}", f"--wall-margin={fit['wall_margin']}"])
-    fit = json.loads(out.with_suffix(".fit.json").read_text())["fit"]
-    if fit is None:
+    fitted = json.loads(out.with_suffix(".fit.json").read_text())["fit"]
+    if fitted is None:
         sys.exit(f"seed_coverage: {out.with_suffix('.csv')} could not be fitted")
-    return fit
+    sidecar = json.loads(out.with_suffix(".json").read_text())
+    return {"gamma0": fitted["gamma0"], "gamma0_err": fitted["gamma0_err"],
+            "theta_deg": sidecar["theta_deg"], "theta_err_deg": sidecar["theta_err_deg"]}
 
 
 def _fit_settings(results: Path, case: str) -> dict:
@@ -115,7 +117,7 @@ def _fit_settings(results: Path, case: str) -> dict:
 
 
 def within_runs(workdir: Path, pattern: str) -> dict:
-    """Sub-window scatter of gamma0 against the whole window's claimed error, run by run."""
+    """Sub-window scatter of gamma0 and theta against the whole window's claimed errors, run by run."""
     results = workdir / "results"
     cases = sorted(p.name for p in (results / "run_liggghts").glob(pattern) if p.is_dir())
     if not cases:
@@ -133,25 +135,28 @@ def within_runs(workdir: Path, pattern: str) -> dict:
             args = (meta["settings"], fit)
             whole = _fit(rundir / "dumps", rundir, start, stop, Path(tmp) / f"{case}.whole", *args)
             bounds = [start + (stop - start) * j // SUB_WINDOWS for j in range(SUB_WINDOWS + 1)]
-            subs = [_fit(rundir / "dumps", rundir, a, b, Path(tmp) / f"{case}.{j}", *args)["gamma0"]
+            subs = [_fit(rundir / "dumps", rundir, a, b, Path(tmp) / f"{case}.{j}", *args)
                     for j, (a, b) in enumerate(itertools.pairwise(bounds))]
-            se = float(np.std(subs, ddof=1) / math.sqrt(SUB_WINDOWS))
-            rows.append({"case": case, "frames": [start, stop], "gamma0": whole["gamma0"],
-                         "gamma0_err": whole["gamma0_err"], "sub_window_gamma0": subs,
-                         "sub_window_se_over_claimed": se / whole["gamma0_err"]})
-            print(f"[{k}/{len(cases)}] {case}: gamma0 {whole['gamma0']:.4f} +- {whole['gamma0_err']:.4f};"
-                  f" sub-windows give +- {se:.4f}", flush=True)
-    ratios = np.array([r["sub_window_se_over_claimed"] for r in rows])
-    gamma0 = np.array([r["gamma0"] for r in rows])
-    claimed = np.array([r["gamma0_err"] for r in rows])
-    return {
-        "runs": str(workdir), "pattern": pattern, "sub_windows": SUB_WINDOWS,
-        "sub_window_se_over_claimed_rms": float(np.sqrt(np.mean(ratios**2))),
-        "sub_window_se_over_claimed_median": float(np.median(ratios)),
-        "seed_scatter_over_claimed": (float(gamma0.std(ddof=1) / math.sqrt(np.mean(claimed**2)))
-                                      if len(rows) > 1 else None),
-        "per_run": rows,
-    }
+            row = {"case": case, "frames": [start, stop], **whole}
+            for name, err in (("gamma0", "gamma0_err"), ("theta_deg", "theta_err_deg")):
+                values = [sub[name] for sub in subs]
+                row[f"sub_window_{name}"] = values
+                row[f"sub_window_{name}_se_over_claimed"] = float(np.std(values, ddof=1) / math.sqrt(SUB_WINDOWS)
+                                                                   / whole[err])
+            rows.append(row)
+            print(f"[{k}/{len(cases)}] {case}: gamma0 {whole['gamma0']:.4f} +- {whole['gamma0_err']:.4f},"
+                  f" theta {whole['theta_deg']:.2f} +- {whole['theta_err_deg']:.2f} deg; the sub-windows' scatter"
+                  f" is {row['sub_window_gamma0_se_over_claimed']:.2f} and"
+                  f" {row['sub_window_theta_deg_se_over_claimed']:.2f} of those errors", flush=True)
+    summary = {"runs": str(workdir), "pattern": pattern, "sub_windows": SUB_WINDOWS, "per_run": rows}
+    for name, err in (("gamma0", "gamma0_err"), ("theta_deg", "theta_err_deg")):
+        ratios = np.array([r[f"sub_window_{name}_se_over_claimed"] for r in rows])
+        values = np.array([r[name] for r in rows])
+        claimed = np.array([r[err] for r in rows])
+        summary[f"{name}_sub_window_se_over_claimed_rms"] = float(np.sqrt(np.mean(ratios**2)))
+        summary[f"{name}_seed_scatter_over_claimed"] = (
+            float(values.std(ddof=1) / math.sqrt(np.mean(claimed**2))) if len(rows) > 1 else None)
+    return summary
 
 
 def main(argv=None) -> int:
@@ -171,10 +176,11 @@ def main(argv=None) -> int:
         if not (workdir / "results" / "run_liggghts").is_dir():
             parser.error(f"--runs {workdir}: no results/run_liggghts folder there")
         summary["within_runs"] = w = within_runs(workdir, pattern)
-        print(f"within runs: sub-window scatter / claimed error, rms {w['sub_window_se_over_claimed_rms']:.2f}"
-              f" over {len(w['per_run'])} run(s)"
-              + ("" if w["seed_scatter_over_claimed"] is None
-                 else f"; their seed scatter / claimed {w['seed_scatter_over_claimed']:.2f}"))
+        for name in ("gamma0", "theta_deg"):
+            seeds = w[f"{name}_seed_scatter_over_claimed"]
+            print(f"within runs, {name}: sub-window scatter / claimed error, rms"
+                  f" {w[f'{name}_sub_window_se_over_claimed_rms']:.2f} over {len(w['per_run'])} run(s)"
+                  + ("" if seeds is None else f"; their seed scatter / claimed {seeds:.2f}"))
     with atomic_open(args.output, "w") as handle:
         json.dump(summary, handle, indent=1)
         handle.write("\n")
