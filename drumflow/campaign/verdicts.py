@@ -166,7 +166,7 @@ def _cost(cases: list[dict], factor: float) -> str:
 def _decide(est: Estimate, prediction: float, tolerance: float, cases: list[dict]) -> str:
     factor = decide_factor(est, prediction, tolerance)
     if factor is None:
-        return (f"more averaging cannot decide: the systematic error of the analysis choices "
+        return (f"neither more seeds nor more averaging can decide: the systematic error of the analysis choices "
                 f"({est.sys_err:.2g}) alone spans the tolerance boundary; narrow the fit windows' spread")
     return _cost(cases, factor) + " (errors assumed to fall as one over the square root of the seeds)"
 
