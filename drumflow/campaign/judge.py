@@ -19,8 +19,11 @@ One row per case:
   ``theta_deg``, ``theta_err_deg`` and ``noise_floor``, which override the
   sidecar (the sidecar may be missing when they are given); ``cpu_s`` and
   ``average_fraction`` (the CPU seconds of the case's DEM run and the share
-  of its steps spent averaging), from which an inconclusive verdict prices
-  the campaign that would decide it; ``variants``: profile CSVs of the same
+  of its steps spent averaging): an inconclusive verdict prices the new
+  seeds that would decide it from ``cpu_s``, whole runs each;
+  ``average_fraction`` is carried into the case table as a record only
+  (it priced longer averaging before ``decide_with`` asked for seeds,
+  docs/verdicts.md); ``variants``: profile CSVs of the same
   run coarse-grained with other analysis choices (another kernel, another
   surface reference), separated by ``;``: half the spread of every measured
   quantity over them is added to its systematic error; ``flow_regime``: the

@@ -92,8 +92,9 @@ def case_table():
     Its Omega and H, restitution, rotation-rate series (Eq. 14 is fitted per
     series), family (cases that share grains and walls, which the
     independence claims and Eq. 17 compare) and the share of its own steps
-    spent averaging (to price what would decide an inconclusive verdict; a
-    case branched from a shared fill did not run the fill's steps).
+    spent averaging (a case branched from a shared fill did not run the
+    fill's steps), kept in the case table as a record: the judge prices what
+    would decide an inconclusive verdict in new seeds, from the CPU seconds.
     """
     rows = []
     for name in sorted(CASES):
