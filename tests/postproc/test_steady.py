@@ -20,13 +20,13 @@ from postproc.steady import (
 SEED = 12345
 
 
-def _ar1(n, phi, rng):
-    x = np.empty(n)
-    x[0] = rng.standard_normal() / math.sqrt(1 - phi * phi)
-    noise = rng.standard_normal(n)
-    for k in range(1, n):
-        x[k] = phi * x[k - 1] + noise[k]
-    return x
+def _ar1(n, phi, rng, count=None):
+    """x_k = phi x_(k-1) + e_k with unit innovations, started from its stationary law; `count` series as rows."""
+    shape = () if count is None else (count,)
+    start = rng.standard_normal(shape) / math.sqrt(1 - phi * phi)
+    noise = rng.standard_normal((*shape, n))
+    noise[..., 0] = start
+    return lfilter([1.0], [1.0, -phi], noise, axis=-1)
 
 
 @pytest.mark.parametrize("decay", [5.0, 15.0, 30.0])
@@ -161,18 +161,17 @@ def test_window_given_start_and_errors():
         find_steady_window(ke, ke, start=0, n_blocks=1)
 
 
-def _ar1_batch(n, tau, count, rng):
-    """`count` stationary AR(1) series of `n` frames, unit variance, integrated correlation time `tau` frames."""
+def _unit_ar1(n, tau, count, rng):
+    """`count` stationary AR(1) series of `n` frames, of unit variance and integrated correlation time `tau` frames."""
     phi = (tau - 1) / (tau + 1)
-    noise = rng.standard_normal((count, n + 100)) * math.sqrt(1 - phi * phi)
-    return lfilter([1.0], [1.0, -phi], noise, axis=1)[:, 100:]  # the first 100 frames forget the zero start
+    return math.sqrt(1 - phi * phi) * _ar1(n, phi, rng, count)
 
 
 def _not_steady_rate(theta_decay, tau, rng, n=200, count=300):
     """How often a run whose theta relaxes with `theta_decay` frames, then fluctuates, is called not steady."""
     t = np.arange(n)
-    ke = 1.0 + 2.0 * np.exp(-t / 10) + 0.05 * _ar1_batch(n, tau, count, rng)
-    theta = 37.0 + 10.0 * np.exp(-t / theta_decay) + 0.3 * _ar1_batch(n, tau, count, rng)
+    ke = 1.0 + 2.0 * np.exp(-t / 10) + 0.05 * _unit_ar1(n, tau, count, rng)
+    theta = 37.0 + 10.0 * np.exp(-t / theta_decay) + 0.3 * _unit_ar1(n, tau, count, rng)
     return np.mean([not find_steady_window(ke[k], theta[k]).steady for k in range(count)])
 
 
@@ -180,7 +179,7 @@ def _not_steady_rate(theta_decay, tau, rng, n=200, count=300):
 def test_the_steady_flag_rarely_fires_on_a_run_steady_well_before_its_middle(tau):
     """Its false alarms, counted: theta's transient is below the noise by frame ~55 of 200.
 
-    Measured: 2.5-6% over these correlation times (10% fails the test, four binomial standard errors above 5%).
+    Measured: 3-6% over these correlation times (10% fails the test, four binomial standard errors above 5%).
     """
     assert _not_steady_rate(15.0, tau, np.random.default_rng(SEED)) <= 0.10
 
