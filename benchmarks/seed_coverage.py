@@ -41,12 +41,17 @@ import numpy as np
 import pandas as pd
 
 from drumflow.campaign.tradeoff import seed_pulls
-from drumflow_base.io import atomic_open
+from drumflow_base.io import write_json
 
 REPO = Path(__file__).resolve().parents[1]
 RUNS_CSV = REPO / "benchmarks" / "results" / "tradeoff_runs.csv"
 OUTPUT = REPO / "benchmarks" / "results" / "seed_coverage.json"
 SUB_WINDOWS = 4
+
+
+def _scatter_over_claimed(values: np.ndarray, claimed: np.ndarray) -> float:
+    """The values' standard deviation over the rms of their claimed errors: about 1 when the errors are whole."""
+    return float(np.std(values, ddof=1) / math.sqrt(np.mean(np.square(claimed))))
 
 
 def between_seeds(runs: pd.DataFrame) -> dict:
@@ -61,7 +66,7 @@ def between_seeds(runs: pd.DataFrame) -> dict:
         err = group["gamma0_claimed_err"].to_numpy(float)
         pulls.extend(seed_pulls(x, err))
         settings.append({"knob": knob, "value": str(value), "seeds": n,
-                         "scatter_over_claimed": float(x.std(ddof=1) / math.sqrt(np.mean(err**2)))})
+                         "scatter_over_claimed": _scatter_over_claimed(x, err)})
     pulls = np.asarray(pulls)
     ratios = np.array([s["scatter_over_claimed"] for s in settings])
     return {
@@ -154,8 +159,7 @@ def within_runs(workdir: Path, pattern: str) -> dict:
         values = np.array([r[name] for r in rows])
         claimed = np.array([r[err] for r in rows])
         summary[f"{name}_sub_window_se_over_claimed_rms"] = float(np.sqrt(np.mean(ratios**2)))
-        summary[f"{name}_seed_scatter_over_claimed"] = (
-            float(values.std(ddof=1) / math.sqrt(np.mean(claimed**2))) if len(rows) > 1 else None)
+        summary[f"{name}_seed_scatter_over_claimed"] = _scatter_over_claimed(values, claimed) if len(rows) > 1 else None
     return summary
 
 
@@ -181,9 +185,7 @@ def main(argv=None) -> int:
             print(f"within runs, {name}: sub-window scatter / claimed error, rms"
                   f" {w[f'{name}_sub_window_se_over_claimed_rms']:.2f} over {len(w['per_run'])} run(s)"
                   + ("" if seeds is None else f"; their seed scatter / claimed {seeds:.2f}"))
-    with atomic_open(args.output, "w") as handle:
-        json.dump(summary, handle, indent=1)
-        handle.write("\n")
+    write_json(args.output, summary)
     print(f"wrote {args.output}")
     return 0
 
