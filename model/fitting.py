@@ -32,6 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
+from drumflow_base.stats import birge_scale, birge_variance
 from model._validate import check_array, check_depth, check_drum, check_form
 from model.equations import drum_rotation_term, velocity_shape, flowing_layer_thickness, velocity_profile
 from model.errors import FitError, ParameterError
@@ -385,7 +386,7 @@ def fit_profile(z, v, v_err=None, *, omega=0.0, H=None, form="asymptotic"):
         return _degenerate(regimes, n, dof, form, omega, H, errors, chi2_red=chi2_red, reason=degenerate)
 
     cov = _covariance(solution.jac)
-    scale = math.sqrt(max(1.0, chi2_red))
+    scale = birge_scale(solution.chi2, dof)
     reason = None
     if cov is None:
         reason = "the parameters are not constrained by the data (singular Jacobian)"
@@ -669,7 +670,7 @@ def fit_profiles_jointly(profiles, *, thickness="free", form="asymptotic"):
     if cov is None:
         msg = "the campaign's parameters are not constrained by the data (singular Jacobian)"
         raise FitError(msg)
-    cov = cov * max(1.0, chi2_red)
+    cov = cov * birge_variance(sol.chi2, dof)
     err = np.sqrt(np.diag(cov))
     Rs = thicknesses(sol.x)
     if thickness == "free":
@@ -813,7 +814,7 @@ def fit_flow_angle(omega, theta, theta_err=None):
         cov = cov * chi2_red
         chi2_red = 1.0
     else:
-        cov = cov * max(1.0, chi2_red)
+        cov = cov * birge_variance(chi2, dof)
     err = np.sqrt(np.diag(cov))
     return FlowAngleFit(
         phi_M=float(coef[0]),

@@ -17,6 +17,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from drumflow_base.stats import birge_scale, birge_variance
+
 __all__ = [
     "ExponentialRegime",
     "LinearRegime",
@@ -131,11 +133,6 @@ def _r2(x, y):
     return float(np.corrcoef(x, y)[0, 1] ** 2)
 
 
-def _birge(chi2, dof):
-    """sqrt(max(1, chi2/dof)): widen error bars when the scatter exceeds them."""
-    return math.sqrt(max(1.0, chi2 / dof)) if dof > 0 else 1.0
-
-
 def fit_exponential_regime(z, v, v_err, *, z_top):
     """Fit the creep: a weighted log-linear fit of the points below `z_top` that rise above the noise.
 
@@ -172,7 +169,7 @@ def fit_exponential_regime(z, v, v_err, *, z_top):
     _, k, cov, chi2 = _weighted_line(zu, np.log(vu), eu / vu)
     if not k > 0.0:
         return None, f"exponential regime not found: v does not decrease with depth below z={z_top:.4g}"
-    k_err = math.sqrt(cov[1, 1]) * _birge(chi2, n - 2)
+    k_err = math.sqrt(cov[1, 1]) * birge_scale(chi2, n - 2)
     decay = 1.0 / k
     z_min, z_max = float(zu.min()), float(zu.max())
     decades = (z_max - z_min) * k / math.log(10.0)
@@ -218,7 +215,7 @@ def fit_linear_regime(z, v, v_err, *, z_bottom):
         )
     zu, vu, eu = z[use], v[use], v_err[use]
     a, b, cov, chi2 = _weighted_line(zu, vu, eu)
-    b_err = math.sqrt(cov[1, 1]) * _birge(chi2, n - 2)
+    b_err = math.sqrt(cov[1, 1]) * birge_scale(chi2, n - 2)
     if not b > SIGNIFICANCE * b_err:
         return None, (
             f"linear regime not found: the slope above z={z_bottom:.4g} is {b:.3g} +- {b_err:.2g}, "
@@ -338,7 +335,7 @@ def classify_regimes(z, v, v_err, *, R, lam, chi2_model, dof_model):
     of creep) leaves that regime ``None`` with a reason, and the parameters
     stand.
     """
-    scale = max(1.0, chi2_model / dof_model) if dof_model > 0 else 1.0
+    scale = birge_variance(chi2_model, dof_model)
     margin = min(0.5 * lam, 0.25 * R)
     linear, linear_reason = fit_linear_regime(z, v, v_err, z_bottom=-R + margin)
     exponential, exponential_reason = fit_exponential_regime(z, v, v_err, z_top=-R - margin)

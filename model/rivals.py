@@ -73,6 +73,7 @@ from scipy.optimize import least_squares
 from scipy.stats import chi2 as chi2_distribution
 
 from drumflow_base.profile_table import read_profile_table
+from drumflow_base.stats import birge_variance
 from model.errors import FitError, ParameterError
 from model.fitting import fit_profile
 from model.profile_fit import DEFAULT_WALL_MARGIN, select_fit_rows
@@ -397,7 +398,7 @@ def _fit(z_all, mu_all, p_all, fit_mask, v, err, nonlocal_, starts):
     errors = {name: None for name in names}
     jac = best.jac
     try:
-        cov = np.linalg.pinv(jac.T @ jac) * max(1.0, chi2 / max(n - k, 1))
+        cov = np.linalg.pinv(jac.T @ jac) * birge_variance(chi2, max(n - k, 1))
         # From the fitted coordinates (mu_s, ln(mu_2 - mu_s), ln I_0, ln A) to the parameters.
         dx = np.sqrt(np.clip(np.diag(cov), 0.0, None))
         errors["mu_s"] = float(dx[0])

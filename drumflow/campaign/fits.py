@@ -16,6 +16,7 @@ import numpy as np
 
 from drumflow.campaign.errors import CampaignError
 from drumflow_base.profile_table import read_profile_table
+from drumflow_base.stats import birge_variance
 from model import (
     ModelError,
     fit_flow_angle,
@@ -117,7 +118,7 @@ def _thickness_scaling(records: list[dict], shared: dict) -> dict:
     c = float(np.sum(w * x * y) / np.sum(w * x * x))
     chi2 = float(np.sum(w * (y - c * x) ** 2))
     dof = len(used) - 1
-    c_err = math.sqrt(1.0 / float(np.sum(w * x * x)) * max(1.0, chi2 / dof))
+    c_err = math.sqrt(1.0 / float(np.sum(w * x * x)) * birge_variance(chi2, dof))
     out = {"status": "fitted", "reason": None, "slope": c, "slope_err": c_err, "chi2_red": chi2 / dof,
            "n_points": len(used), "gamma0_from_slope": 4.0 / (3.0 * c * c),
            "gamma0_from_slope_err": 8.0 * c_err / (3.0 * c**3)}

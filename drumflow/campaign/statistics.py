@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
+from drumflow_base.stats import birge_scale
+
 __all__ = [
     "CONFIDENCE",
     "Estimate",
@@ -157,13 +159,6 @@ def chi2_pvalue(chi2: float, dof: int) -> float | None:
     if dof < 1:
         return None
     return float(stats.chi2.sf(chi2, dof))
-
-
-def birge_scale(chi2: float, dof: int) -> float:
-    """sqrt(max(1, chi2 / dof)): the factor that widens errors when the scatter exceeds them."""
-    if dof < 1:
-        return 1.0
-    return math.sqrt(max(1.0, chi2 / dof))
 
 
 def weighted_mean(values: Sequence[float], errors: Sequence[float]) -> tuple[Estimate, float, int]:
