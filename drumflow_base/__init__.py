@@ -2,9 +2,10 @@
 
 It imports nothing of the project. It owns the root of the error hierarchy
 (:mod:`drumflow_base.errors`), atomic file output (:mod:`drumflow_base.io`),
-the one-line command-line contract (:mod:`drumflow_base.cli`) and the profile
+the one-line command-line contract (:mod:`drumflow_base.cli`), the profile
 table that :mod:`postproc` writes and :mod:`model` reads
-(:mod:`drumflow_base.profile_table`).
+(:mod:`drumflow_base.profile_table`), and the reader of a run folder's
+``scene.json`` and ``diagnostics.json`` (:mod:`drumflow_base.run_record`).
 """
 
 from importlib.metadata import PackageNotFoundError, version
