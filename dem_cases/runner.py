@@ -49,7 +49,6 @@ import ctypes
 import errno
 import fcntl
 import hashlib
-import json
 import math
 import os
 import re
@@ -70,9 +69,9 @@ from dem_cases.diagnostics import compute_diagnostics
 from dem_cases.errors import RenderError, RunError
 from dem_cases.logs import LogParser, ThermoRow, parse_log
 from drumflow_base.io import write_json
+from drumflow_base.run_record import DIAGNOSTICS_NAME, SCENE_NAME, RunRecordError, read_diagnostics, read_scene
 
 LOG_NAME = "log.liggghts"
-DIAGNOSTICS_NAME = "diagnostics.json"
 LOCK_NAME = "run.lock"
 KEEP_RESTARTS = 2
 """Restart files kept: the newest complete one and the one before it."""
@@ -119,22 +118,21 @@ StopCheck = Callable[[Path, int], StopDecision]
 
 
 def read_run_folder(rundir: str | Path) -> dict:
-    """Load ``scene.json`` of a rendered run folder.
+    """Load ``scene.json`` of a rendered run folder, as plain data (``{"scene": ..., "derived": ...}``).
+
+    Read and checked by :func:`drumflow_base.run_record.read_scene`, with
+    the step counts required.
 
     Raises
     ------
     RenderError
-        If the folder or its ``scene.json`` is missing or unreadable.
+        If the folder or its ``scene.json`` is missing or unreadable,
+        naming the file and the field at fault.
     """
-    path = Path(rundir) / "scene.json"
     try:
-        data = json.loads(path.read_text())
-        data["derived"]["steps"]["total"]  # noqa: B018 - the key the runner needs most
-    except FileNotFoundError:
-        raise RenderError(f"{path}: not found; render the case first (python -m dem_cases render)") from None
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise RenderError(f"{path}: not a drumflow scene.json ({exc})") from None
-    return data
+        return read_scene(Path(rundir) / SCENE_NAME, require=("steps",)).as_dict()
+    except RunRecordError as exc:
+        raise RenderError(str(exc)) from None
 
 
 _HELD_LOCKS: set[Path] = set()
@@ -248,13 +246,11 @@ def finished_run(rundir: Path, data: dict) -> tuple[dict | None, str | None]:
     derived = data["derived"]
     total, expected = derived["steps"]["total"], derived["particle_count"]
     try:
-        diagnostics = json.loads(path.read_text())
-        done, planned = diagnostics["steps_done"], diagnostics["steps_total"]
-        atoms, constant = diagnostics["atoms"], diagnostics["atoms_constant"]
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError) as exc:
-        reason = exc.strerror if isinstance(exc, OSError) else f"no {exc}" if isinstance(exc, KeyError) else exc
-        return None, f"{path.name} is unreadable ({reason})"
-    fingerprint = diagnostics.get("deck_sha256")
+        record = read_diagnostics(path, require=("steps_done", "steps_total", "atoms", "atoms_constant"))
+    except RunRecordError as exc:
+        return None, f"{path.name} is unreadable ({exc.reason})"
+    diagnostics, fingerprint = record.data, record.deck_sha256
+    done, planned, atoms, constant = record.steps_done, record.steps_total, record.atoms, record.atoms_constant
     other = None
     if planned != total:
         other = f"a deck of {planned} steps; this one has {total}"

@@ -133,7 +133,10 @@ def test_run_folder_without_scene_json(tmp_path):
     with pytest.raises(RenderError, match="scene.json: not found; render the case first"):
         read_run_folder(tmp_path)
     (tmp_path / "scene.json").write_text("{not json")
-    with pytest.raises(RenderError, match="not a drumflow scene.json"):
+    with pytest.raises(RenderError, match=r"scene.json: not JSON \(Expecting property name"):
+        read_run_folder(tmp_path)
+    (tmp_path / "scene.json").write_text('{"derived": {"steps": {"fill": 1, "transient": 1, "average": 1}}}')
+    with pytest.raises(RenderError, match="scene.json: derived.steps.total is missing$"):
         read_run_folder(tmp_path)
 
 
@@ -179,9 +182,10 @@ def test_finished_diagnostics_without_a_fingerprint_still_count(smoke_rundir, no
 
 
 @pytest.mark.parametrize(("text", "why"), [
-    ('{"steps_done": 1, "atoms": 1}', "diagnostics.json is unreadable (no 'steps_total')"),
-    ("{not json", "diagnostics.json is unreadable (Expecting property name"),
-    ("[]", "diagnostics.json is unreadable (list indices"),
+    ('{"steps_done": 1, "atoms": 1}', "diagnostics.json is unreadable (steps_total is missing)"),
+    ("{not json", "diagnostics.json is unreadable (not JSON (Expecting property name"),
+    ("[]", "diagnostics.json is unreadable (not a drumflow diagnostics.json (a JSON list, not an object))"),
+    ('{"steps_done": "all"}', "diagnostics.json is unreadable (steps_done is 'all'; expected a whole number)"),
     (None, "diagnostics.json says step 450 of"),
 ])
 def test_diagnostics_short_of_the_last_step_are_not_taken_on_trust(smoke_rundir, no_liggghts, text, why):
