@@ -6,15 +6,24 @@ of freedom exceeds one and every standard error is widened by the Birge ratio
 sqrt(chi^2 / dof) (:func:`birge_scale`), every covariance by its square
 (:func:`birge_variance`); when it is smaller, nothing is narrowed.
 
+Straight lines and polynomials are fitted by weighted least squares
+(:func:`weighted_polynomial`, :func:`weighted_line`): each point counts by
+the inverse square of its error, and the covariance returned is the one the
+stated errors imply, before any widening.
+
 Every package that fits or judges calls these, so that one rule holds for
 the model's profile fits, the regime fits and the campaign's verdicts.
 """
 
 import math
 
+import numpy as np
+
 __all__ = [
     "birge_scale",
     "birge_variance",
+    "weighted_line",
+    "weighted_polynomial",
 ]
 
 
@@ -75,3 +84,68 @@ def birge_scale(chi2: float, dof: int) -> float:
     (1.0, 1.0)
     """
     return math.sqrt(birge_variance(chi2, dof))
+
+
+def weighted_polynomial(x, y, err, degree: int, x0: float = 0.0):
+    """Weighted least-squares polynomial in (x - x0): coefficients, covariance, chi^2 and dof.
+
+    Minimises chi^2 = sum(((p(x_i - x0) - y_i) / err_i)^2) over the
+    coefficients of a polynomial p of the given degree.
+
+    Parameters
+    ----------
+    x, y, err : array_like of shape (n,)
+        Abscissae, values and the standard errors of the values (> 0).
+    degree : int
+        Degree of the polynomial (1 for a straight line).
+    x0 : float, default 0.0
+        The point the polynomial is expanded about; the mean of `x` makes
+        the coefficients least correlated.
+
+    Returns
+    -------
+    coef : ndarray of shape (degree + 1,)
+        Coefficients, lowest power first.
+    cov : ndarray of shape (degree + 1, degree + 1)
+        Their covariance (A^T W A)^-1 from the stated errors, not widened
+        (multiply by :func:`birge_variance` for that).
+    chi2 : float
+        chi^2 at the minimum.
+    dof : int
+        n - degree - 1.
+
+    Examples
+    --------
+    Three points on y = 1 + 2 x with unit errors: the line goes through them
+    (chi^2 = 0), and the covariance is that of any three unit-error points at
+    x = 0, 1, 2, with S = 3, Sx = 3, Sxx = 5 and S Sxx - Sx^2 = 6:
+    var(a) = Sxx / 6 = 5/6, var(b) = S / 6 = 1/2, cov(a, b) = -Sx / 6 = -1/2.
+
+    >>> coef, cov, chi2, dof = weighted_polynomial([0.0, 1.0, 2.0], [1.0, 3.0, 5.0], [1.0, 1.0, 1.0], 1)
+    >>> coef.round(12).tolist(), cov.round(12).tolist(), round(chi2, 12), dof
+    ([1.0, 2.0], [[0.833333333333, -0.5], [-0.5, 0.5]], 0.0, 1)
+    """
+    x, y, err = (np.asarray(a, dtype=float) for a in (x, y, err))
+    A = np.vander(x - x0, degree + 1, increasing=True)
+    w = 1.0 / err
+    coef, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
+    cov = np.linalg.inv((A * w[:, None]).T @ (A * w[:, None]))
+    chi2 = float(np.sum(((A @ coef - y) * w) ** 2))
+    return coef, cov, chi2, x.size - degree - 1
+
+
+def weighted_line(x, y, err):
+    """Weighted straight line y = a + b x: (a, b), their covariance, chi^2 and dof.
+
+    :func:`weighted_polynomial` of degree 1 about x = 0.
+
+    Examples
+    --------
+    Two points with errors 1 and 2: the line through both, so chi^2 = 0 with
+    no degree of freedom left.
+
+    >>> coef, cov, chi2, dof = weighted_line([0.0, 2.0], [1.0, 0.0], [1.0, 2.0])
+    >>> coef.round(12).tolist(), round(chi2, 12), dof
+    ([1.0, -0.5], 0.0, 0)
+    """
+    return weighted_polynomial(x, y, err, 1)

@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares, minimize
 
-from drumflow_base.stats import birge_scale, birge_variance
+from drumflow_base.stats import birge_scale, birge_variance, weighted_line
 from model._validate import check_array, check_depth, check_drum, check_form
 from model.equations import drum_rotation_term, velocity_shape, flowing_layer_thickness, velocity_profile
 from model.errors import FitError, ParameterError
@@ -804,11 +804,7 @@ def fit_flow_angle(omega, theta, theta_err=None):
             msg = "theta_err must have the shape of omega and be > 0 (radians)"
             raise ParameterError(msg)
         errors = "given"
-    design = np.column_stack([np.ones_like(omega), omega]) / sigma[:, None]
-    coef, *_ = np.linalg.lstsq(design, theta / sigma, rcond=None)
-    cov = np.linalg.inv(design.T @ design)
-    chi2 = float(np.sum(((theta - coef[0] - coef[1] * omega) / sigma) ** 2))
-    dof = omega.size - 2
+    coef, cov, chi2, dof = weighted_line(omega, theta, sigma)
     chi2_red = chi2 / dof
     if errors == "estimated":
         cov = cov * chi2_red

@@ -17,7 +17,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from scipy.optimize import minimize_scalar
 
-from drumflow_base.stats import birge_scale, birge_variance
+from drumflow_base.stats import birge_scale, birge_variance, weighted_line
 
 __all__ = [
     "ExponentialRegime",
@@ -117,16 +117,6 @@ class Regimes:
         }
 
 
-def _weighted_line(x, y, sigma):
-    """Weighted straight line y = a + b x; returns a, b, cov(a, b), chi2."""
-    w = 1.0 / sigma**2
-    design = np.column_stack([np.ones_like(x), x]) * np.sqrt(w)[:, None]
-    coef, *_ = np.linalg.lstsq(design, y * np.sqrt(w), rcond=None)
-    cov = np.linalg.inv(design.T @ design)
-    chi2 = float(np.sum(w * (y - coef[0] - coef[1] * x) ** 2))
-    return float(coef[0]), float(coef[1]), cov, chi2
-
-
 def _r2(x, y):
     if np.ptp(x) == 0.0 or np.ptp(y) == 0.0:
         return 0.0
@@ -166,10 +156,11 @@ def fit_exponential_regime(z, v, v_err, *, z_top):
             f"{SIGNIFICANCE:g} sigma (need {MIN_EXPONENTIAL_POINTS})"
         )
     zu, vu, eu = z[use], v[use], v_err[use]
-    _, k, cov, chi2 = _weighted_line(zu, np.log(vu), eu / vu)
+    coef, cov, chi2, dof = weighted_line(zu, np.log(vu), eu / vu)
+    k = float(coef[1])
     if not k > 0.0:
         return None, f"exponential regime not found: v does not decrease with depth below z={z_top:.4g}"
-    k_err = math.sqrt(cov[1, 1]) * birge_scale(chi2, n - 2)
+    k_err = math.sqrt(cov[1, 1]) * birge_scale(chi2, dof)
     decay = 1.0 / k
     z_min, z_max = float(zu.min()), float(zu.max())
     decades = (z_max - z_min) * k / math.log(10.0)
@@ -214,8 +205,9 @@ def fit_linear_regime(z, v, v_err, *, z_bottom):
             f"linear regime not found: only {n} point(s) lie above z={z_bottom:.4g} (need {MIN_LINEAR_POINTS})"
         )
     zu, vu, eu = z[use], v[use], v_err[use]
-    a, b, cov, chi2 = _weighted_line(zu, vu, eu)
-    b_err = math.sqrt(cov[1, 1]) * birge_scale(chi2, n - 2)
+    coef, cov, chi2, dof = weighted_line(zu, vu, eu)
+    a, b = float(coef[0]), float(coef[1])
+    b_err = math.sqrt(cov[1, 1]) * birge_scale(chi2, dof)
     if not b > SIGNIFICANCE * b_err:
         return None, (
             f"linear regime not found: the slope above z={z_bottom:.4g} is {b:.3g} +- {b_err:.2g}, "
@@ -359,7 +351,7 @@ def classify_regimes(z, v, v_err, *, R, lam, chi2_model, dof_model):
             f"{SIGNIFICANCE:g} sigma (need {MIN_EXPONENTIAL_POINTS})"
         )
     else:
-        *_, chi2_line = _weighted_line(z, v, v_err)
+        _, _, chi2_line, _ = weighted_line(z, v, v_err)
         delta = (chi2_line - chi2_model) / scale
         if delta < DELTA_CHI2:
             no_creep = (

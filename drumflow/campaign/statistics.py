@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from drumflow_base.stats import birge_scale
+from drumflow_base.stats import birge_scale, weighted_line, weighted_polynomial
 
 __all__ = [
     "CONFIDENCE",
@@ -181,22 +181,3 @@ def weighted_mean(values: Sequence[float], errors: Sequence[float]) -> tuple[Est
     dof = y.size - 1
     err = math.sqrt(1.0 / float(np.sum(w))) * birge_scale(chi2, dof)
     return Estimate(mean, err), chi2, dof
-
-
-def weighted_polynomial(x, y, err, degree: int, x0: float = 0.0):
-    """Weighted least-squares polynomial in (x - x0): coefficients (lowest first), covariance, chi^2, dof.
-
-    The covariance is (A^T W A)^(-1), not yet Birge-scaled.
-    """
-    x, y, err = (np.asarray(a, dtype=float) for a in (x, y, err))
-    A = np.vander(x - x0, degree + 1, increasing=True)
-    w = 1.0 / err
-    coef, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
-    cov = np.linalg.inv((A * w[:, None]).T @ (A * w[:, None]))
-    chi2 = float(np.sum(((A @ coef - y) * w) ** 2))
-    return coef, cov, chi2, x.size - degree - 1
-
-
-def weighted_line(x, y, err):
-    """Weighted straight line y = a + b x: (a, b), their covariance, chi^2 and dof."""
-    return weighted_polynomial(x, y, err, 1)

@@ -1,12 +1,14 @@
-"""drumflow_base.stats: Birge widening by hand and at its edges."""
+"""drumflow_base.stats: Birge widening and weighted fits, by hand, against known truths and at their edges."""
 
 import doctest
 import math
 
+import numpy as np
 import pytest
+from numpy.testing import assert_allclose
 
 import drumflow_base.stats
-from drumflow_base.stats import birge_scale, birge_variance
+from drumflow_base.stats import birge_scale, birge_variance, weighted_line, weighted_polynomial
 
 
 def test_docstring_examples():
@@ -37,3 +39,66 @@ def test_birge_variance_is_the_reduced_chi2_above_one():
 
 def test_a_nan_chi2_does_not_widen():
     assert birge_variance(math.nan, 3) == 1.0 and birge_scale(math.nan, 3) == 1.0
+
+
+def test_a_line_through_exact_points_has_chi2_zero_and_the_slope():
+    x = np.array([-3.0, -1.0, 0.5, 2.0, 7.0])
+    coef, _, chi2, dof = weighted_line(x, 0.25 - 1.5 * x, [0.1, 0.2, 0.1, 0.3, 0.5])
+    assert_allclose(coef, [0.25, -1.5], rtol=0, atol=1e-13)
+    assert chi2 == pytest.approx(0.0, abs=1e-24) and dof == 3
+
+
+def test_the_line_covariance_is_the_analytic_one():
+    # var(a) = Sxx / D, var(b) = S / D, cov(a, b) = -Sx / D, D = S Sxx - Sx^2, sums weighted by 1/err^2
+    rng = np.random.default_rng(7)
+    x = rng.uniform(-4.0, 1.0, 12)
+    err = rng.uniform(0.05, 0.5, 12)
+    _, cov, _, _ = weighted_line(x, rng.normal(size=12), err)
+    w = 1.0 / err**2
+    S, Sx, Sxx = w.sum(), (w * x).sum(), (w * x * x).sum()
+    D = S * Sxx - Sx**2
+    assert_allclose(cov, [[Sxx / D, -Sx / D], [-Sx / D, S / D]], rtol=1e-12)
+
+
+def test_the_line_by_hand_with_a_chi2():
+    # y = 0, 2, 1 at x = 0, 1, 2, unit errors: b = 1/2, a = 1/2, residuals -1/2, 1, -1/2, chi2 = 3/2
+    coef, cov, chi2, dof = weighted_line([0.0, 1.0, 2.0], [0.0, 2.0, 1.0], [1.0, 1.0, 1.0])
+    assert_allclose(coef, [0.5, 0.5], rtol=1e-14)
+    assert chi2 == pytest.approx(1.5, rel=1e-14) and dof == 1
+    assert_allclose(cov, [[5 / 6, -0.5], [-0.5, 0.5]], rtol=1e-14)
+
+
+def test_a_point_with_a_large_error_hardly_counts():
+    x, y = [0.0, 1.0, 2.0, 3.0], [0.0, 1.0, 2.0, 30.0]
+    coef, _, chi2, _ = weighted_line(x, y, [1.0, 1.0, 1.0, 1e6])
+    assert_allclose(coef, [0.0, 1.0], atol=1e-9)
+    assert chi2 == pytest.approx((30.0 - 3.0) ** 2 / 1e12, rel=1e-3)
+
+
+def test_the_polynomial_agrees_with_numpy_polyfit():
+    rng = np.random.default_rng(11)
+    x = np.linspace(-2.0, 3.0, 25)
+    err = rng.uniform(0.01, 0.1, x.size)
+    y = 1.0 - 0.5 * x + 0.3 * x**2 + err * rng.standard_normal(x.size)
+    coef, cov, chi2, dof = weighted_polynomial(x, y, err, 2, x0=0.5)
+    ref, ref_cov = np.polyfit(x - 0.5, y, 2, w=1.0 / err, cov="unscaled")
+    assert_allclose(coef, ref[::-1], rtol=1e-10)
+    assert_allclose(cov, ref_cov[::-1, ::-1], rtol=1e-8)
+    assert chi2 == pytest.approx(float(np.sum(((np.polyval(ref, x - 0.5) - y) / err) ** 2)), rel=1e-10)
+    assert dof == 22
+
+
+def test_expanding_about_x0_shifts_the_coefficients_only():
+    x = np.array([1.0, 2.0, 4.0, 5.0])
+    y = 3.0 + 2.0 * x
+    (a0, b0), *_ = weighted_line(x, y, np.ones(4))
+    (a3, b3), _, chi2, _ = weighted_polynomial(x, y, np.ones(4), 1, x0=3.0)
+    assert b3 == pytest.approx(b0) and a3 == pytest.approx(a0 + 3.0 * b0) and chi2 == pytest.approx(0.0, abs=1e-20)
+
+
+def test_as_many_points_as_parameters_leaves_no_dof_and_nan_data_give_nan():
+    coef, _, chi2, dof = weighted_polynomial([0.0, 1.0, 2.0], [1.0, 0.0, 1.0], [1.0, 1.0, 1.0], 2)
+    assert_allclose(coef, [1.0, -2.0, 1.0], atol=1e-12)
+    assert dof == 0 and chi2 == pytest.approx(0.0, abs=1e-20) and birge_scale(chi2, dof) == 1.0
+    coef, _, chi2, _ = weighted_line([0.0, 1.0, 2.0], [1.0, np.nan, 5.0], [1.0, 1.0, 1.0])
+    assert np.isnan(coef).all() and math.isnan(chi2)
