@@ -452,18 +452,19 @@ def read_scene(path: str | Path, *, require: tuple[str, ...] = ()) -> SceneRecor
     --------
     >>> import json, tempfile
     >>> from pathlib import Path
-    >>> folder = Path(tempfile.mkdtemp())
+    >>> folder = tempfile.TemporaryDirectory()
     >>> derived = {"grain_diameter_si": 0.003, "steps": {"fill": 10, "transient": 5, "average": 20, "total": 35}}
-    >>> _ = (folder / "scene.json").write_text(json.dumps({"scene": {"seed": 7}, "derived": derived}))
-    >>> record = read_scene(folder, require=("steps",))
+    >>> _ = Path(folder.name, "scene.json").write_text(json.dumps({"scene": {"seed": 7}, "derived": derived}))
+    >>> record = read_scene(folder.name, require=("steps",))
     >>> record.grain_diameter_si, record.steps.total, record.average_start, record.seed
     (0.003, 35, 15, 7)
     >>> record.timestep_si is None
     True
-    >>> read_scene(folder, require=("timestep_si",))
+    >>> read_scene(folder.name, require=("timestep_si",))
     Traceback (most recent call last):
     ...
     drumflow_base.run_record.RunRecordError: .../scene.json: derived.timestep_si is missing
+    >>> folder.cleanup()
     """
     path = _locate(path, SCENE_NAME)
     data = _load(path, "render the case first (python -m dem_cases render)")
@@ -500,16 +501,18 @@ def read_diagnostics(path: str | Path, *, require: tuple[str, ...] = ()) -> Diag
     --------
     >>> import json, tempfile
     >>> from pathlib import Path
-    >>> folder = Path(tempfile.mkdtemp())
-    >>> _ = (folder / "diagnostics.json").write_text(json.dumps({"cpu_time_s": 812.5, "steps_done": 4000}))
-    >>> record = read_diagnostics(folder, require=("cpu_time_s",))
+    >>> folder = tempfile.TemporaryDirectory()
+    >>> path = Path(folder.name, "diagnostics.json")
+    >>> _ = path.write_text(json.dumps({"cpu_time_s": 812.5, "steps_done": 4000}))
+    >>> record = read_diagnostics(folder.name, require=("cpu_time_s",))
     >>> record.cpu_time_s, record.steps_done, record.flow_regime
     (812.5, 4000, None)
-    >>> _ = (folder / "diagnostics.json").write_text('{"cpu_time_s": "fast"}')
-    >>> read_diagnostics(folder)
+    >>> _ = path.write_text('{"cpu_time_s": "fast"}')
+    >>> read_diagnostics(path)
     Traceback (most recent call last):
     ...
     drumflow_base.run_record.RunRecordError: .../diagnostics.json: cpu_time_s is 'fast'; expected a number
+    >>> folder.cleanup()
     """
     path = _locate(path, DIAGNOSTICS_NAME)
     data = _load(path, "the run has not finished (python -m dem_cases run)")
