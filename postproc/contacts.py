@@ -48,7 +48,6 @@ Example
 
 from __future__ import annotations
 
-import json
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -56,6 +55,7 @@ from pathlib import Path
 
 import numpy as np
 
+from drumflow_base.run_record import RunRecordError, read_scene
 from postproc.errors import DumpFormatError
 
 KINDS = ("pair", "wall")
@@ -234,21 +234,17 @@ def contact_files(paths: Sequence[str | Path], kind: str) -> list[Path]:
 def contact_layout(scene_json: str | Path) -> dict | None:
     """The ``derived.contact_dumps`` block of a drumflow ``scene.json`` (or its run folder), or None.
 
+    Read by :func:`drumflow_base.run_record.read_scene`.
+
     Raises
     ------
     DumpFormatError
-        If the file cannot be read as JSON.
+        If the file is missing, is not JSON, or its block is not an object.
     """
-    path = Path(scene_json)
-    if path.is_dir():
-        path = path / "scene.json"
     try:
-        data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise DumpFormatError(f"{path}: cannot read scene JSON ({exc})") from None
-    derived = data.get("derived") if isinstance(data, dict) else None
-    block = derived.get("contact_dumps") if isinstance(derived, dict) else None
-    return block if isinstance(block, dict) else None
+        return read_scene(scene_json).contact_dumps
+    except RunRecordError as exc:
+        raise DumpFormatError(str(exc)) from None
 
 
 def read_contact_dump(path: str | Path, kind: str, columns: Sequence[str] | None = None) -> list[ContactFrame]:

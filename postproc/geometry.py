@@ -25,13 +25,13 @@ in sqrt(g/d). SI appears only in names ending in ``_si``.
 
 from __future__ import annotations
 
-import json
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from drumflow_base.run_record import RunRecordError, read_scene
 from postproc.dumps import DumpFrame
 from postproc.errors import EmptyStripError, GeometryError, SurfaceNotFoundError
 from postproc.kernels import sphere_slab_volume
@@ -155,65 +155,41 @@ class DrumGeometry:
     def from_scene(cls, path: str | Path) -> DrumGeometry:
         """Read the geometry from a drumflow ``scene.json`` (or the run directory holding it).
 
-        The file is read as plain JSON; its ``derived`` block gives the grain
-        diameter, gravity, drum axis, centre, radius, thickness, rotation
-        rate, time step and dump columns.
+        The file is read by :func:`drumflow_base.run_record.read_scene`; its
+        ``derived`` block gives the grain diameter, gravity, drum axis, centre,
+        radius, thickness, rotation rate, time step and dump columns. Only the
+        grain diameter is required: gravity defaults to
+        :data:`STANDARD_GRAVITY_SI`, the axis to z through the origin, gravity
+        to -y, and the rotation rate comes from ``omega_si`` when ``omega``
+        is absent.
 
         Raises
         ------
         GeometryError
-            If the file is missing, is not JSON, or lacks a needed field.
+            If the file is missing, is not JSON, or lacks a needed field,
+            naming the file and the field.
         """
-        path = Path(path)
-        if path.is_dir():
-            path = path / "scene.json"
         try:
-            data = json.loads(path.read_text())
-        except FileNotFoundError:
-            msg = f"{path}: no such scene file"
-            raise GeometryError(msg) from None
-        except (OSError, json.JSONDecodeError) as exc:
-            msg = f"{path}: cannot read scene JSON ({exc})"
-            raise GeometryError(msg) from exc
-        derived = data.get("derived") if isinstance(data, dict) else None
-        if not isinstance(derived, dict):
-            msg = f"{path}: no 'derived' block (expected the scene.json of a drumflow run)"
-            raise GeometryError(msg)
-
-        def need(key):
-            if key not in derived or derived[key] is None:
-                msg = f"{path}: derived.{key} is missing"
-                raise GeometryError(msg)
-            return derived[key]
-
-        def number(key, required=True):
-            value = need(key) if required else derived.get(key)
-            if value is None:
-                return None
-            try:
-                return float(value)
-            except (TypeError, ValueError):
-                msg = f"{path}: derived.{key}={value!r} must be a number"
-                raise GeometryError(msg) from None
-
-        gravity_si = number("gravity_si", required=False) or STANDARD_GRAVITY_SI
-        d = number("grain_diameter_si")
-        columns = derived.get("dump_columns")
-        omega = number("omega", required=False)
-        if omega is None and derived.get("omega_si") is not None:
-            omega = number("omega_si") * math.sqrt(d / gravity_si)
+            record = read_scene(path, require=("grain_diameter_si",))
+        except RunRecordError as exc:
+            raise GeometryError(str(exc)) from None
+        gravity_si = record.gravity_si or STANDARD_GRAVITY_SI
+        d = record.grain_diameter_si
+        omega = record.omega
+        if omega is None and record.omega_si is not None:
+            omega = record.omega_si * math.sqrt(d / gravity_si)
         return cls(
             grain_diameter_si=d,
-            axis_point_si=tuple(derived.get("drum_center_si", (0.0, 0.0, 0.0))),
-            axis=str(derived.get("drum_axis", "z")),
-            gravity_direction=tuple(derived.get("gravity_direction", (0.0, -1.0, 0.0))),
+            axis_point_si=record.drum_center_si or (0.0, 0.0, 0.0),
+            axis=record.drum_axis or "z",
+            gravity_direction=record.gravity_direction or (0.0, -1.0, 0.0),
             gravity_si=gravity_si,
-            thickness=number("drum_thickness", required=False),
-            drum_radius=number("drum_radius", required=False),
+            thickness=record.drum_thickness,
+            drum_radius=record.drum_radius,
             omega=omega,
-            timestep_si=number("timestep_si", required=False),
-            dump_columns=tuple(columns) if columns else None,
-            source=str(path),
+            timestep_si=record.timestep_si,
+            dump_columns=record.dump_columns or None,
+            source=str(record.path),
         )
 
     @classmethod

@@ -100,6 +100,7 @@ import numpy as np
 import pandas as pd
 from scipy.special import ndtr
 
+from drumflow_base.run_record import RunRecordError, read_scene
 from postproc.contacts import ContactFrame, contact_layout, read_contacts
 from postproc.dumps import DumpFrame
 from postproc.errors import PostprocError, SettingsError
@@ -890,39 +891,29 @@ def density_from_scene(scene_json: str | Path) -> float:
     Raises
     ------
     StressError
-        If the file has no ``derived.particle_density_si``.
+        If the file cannot be read or has no ``derived.particle_density_si``.
     """
-    import json
-
-    path = Path(scene_json)
-    if path.is_dir():
-        path = path / "scene.json"
     try:
-        value = json.loads(path.read_text())["derived"]["particle_density_si"]
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise StressError(f"{path}: no derived.particle_density_si ({exc})") from None
-    return float(value)
+        return read_scene(scene_json, require=("particle_density_si",)).particle_density_si
+    except RunRecordError as exc:
+        raise StressError(str(exc)) from None
 
 
 def friction_from_scene(scene_json: str | Path) -> tuple[float, float | None]:
     """The grain-grain and grain-end-wall friction coefficients of a drumflow ``scene.json``.
 
+    The end-wall coefficient is None where the scene gives none (periodic or frictionless end walls).
+
     Raises
     ------
     StressError
-        If the file has no ``scene.friction.particle_particle``.
+        If the file cannot be read or has no ``scene.friction.particle_particle``.
     """
-    import json
-
-    path = Path(scene_json)
-    if path.is_dir():
-        path = path / "scene.json"
     try:
-        friction = json.loads(path.read_text())["scene"]["friction"]
-        return float(friction["particle_particle"]), (None if friction.get("particle_end_wall") is None
-                                                      else float(friction["particle_end_wall"]))
-    except (OSError, ValueError, KeyError, TypeError) as exc:
-        raise StressError(f"{path}: no scene.friction.particle_particle ({exc})") from None
+        record = read_scene(scene_json, require=("pair_friction",))
+    except RunRecordError as exc:
+        raise StressError(str(exc)) from None
+    return record.pair_friction, record.wall_friction
 
 
 def layout_from_scene(scene_json: str | Path) -> dict:

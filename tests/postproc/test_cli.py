@@ -170,7 +170,7 @@ def test_geometry_conflicts_and_bad_scene(small_run, tmp_path, capsys):
     _expect_error(capsys, ["profiles", str(small_run / "dumps"), "-o", str(out), "--scene", str(small_run), "--axis", "x"],
                   "either by --scene or by flags", out)
     _expect_error(capsys, ["profiles", str(small_run / "dumps"), "-o", str(out), "--scene", str(tmp_path / "none.json")],
-                  "no such scene file", out)
+                  "none.json: not found; render the case first", out)
     _expect_error(capsys, ["profiles", str(small_run / "dumps"), "-o", str(out), "--gravity", "0,0,-1"],
                   "along the drum axis", out)
     _expect_error(capsys, ["profiles", str(small_run / "dumps"), "-o", str(tmp_path / "p.json")], "give the CSV path",

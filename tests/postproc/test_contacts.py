@@ -89,7 +89,7 @@ def test_wall_frames_keep_the_wall_contact_point(tmp_path):
 
 
 def test_the_layout_comes_from_scene_json(tmp_path):
-    with pytest.raises(DumpFormatError, match="cannot read scene JSON"):
+    with pytest.raises(DumpFormatError, match="missing.json: not found"):
         contact_layout(tmp_path / "missing.json")
     (tmp_path / "scene.json").write_text(json.dumps({"derived": {"contact_dumps": {"pair": {"columns": ["a"]}}}}))
     assert contact_layout(tmp_path) == {"pair": {"columns": ["a"]}}

@@ -26,8 +26,9 @@ def test_from_scene_reads_the_derived_block(smoke_dir):
 
 @pytest.mark.parametrize(
     ("content", "message"),
-    [(None, "no such scene file"), ("{not json", "cannot read scene JSON"), ('{"scene": {}}', "no 'derived' block"),
-     ('{"derived": {"gravity_si": 9.81}}', "derived.grain_diameter_si is missing")],
+    [(None, "scene.json: not found"), ("{not json", "scene.json: not JSON"), ('{"scene": {}}', "no 'derived' block"),
+     ('{"derived": {"gravity_si": 9.81}}', "scene.json: derived.grain_diameter_si is missing$"),
+     ('{"derived": {"grain_diameter_si": "3 mm"}}', "scene.json: derived.grain_diameter_si is '3 mm'; expected a number$")],
 )
 def test_bad_scene(tmp_path, content, message):
     path = tmp_path / "scene.json"

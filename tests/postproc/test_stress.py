@@ -32,6 +32,8 @@ from postproc.stress import (
     branch_weights,
     coarse_grain_stress_frames,
     contact_stress,
+    density_from_scene,
+    friction_from_scene,
     point_weights,
     side_force_above,
     write_stress_profile,
@@ -314,3 +316,15 @@ def test_contact_frames_outside_the_window_are_refused(synthetic_stress):
         coarse_grain_stress_frames(frames, _no_contacts(frames), geometry, density_si=0, profile=profile)
     with pytest.raises(StressError, match="not those of the profile"):
         coarse_grain_stress_frames(frames[1:], _no_contacts(frames), geometry, density_si=DENSITY_SI, profile=profile)
+
+
+def test_density_and_friction_come_from_the_scene_json(smoke_dir, tmp_path):
+    assert density_from_scene(smoke_dir) == 7800.0
+    assert friction_from_scene(smoke_dir / "scene.json") == (0.4, 0.3)
+    (tmp_path / "scene.json").write_text('{"scene": {"friction": {"particle_particle": 0.5}}, "derived": {}}')
+    assert friction_from_scene(tmp_path) == (0.5, None)  # no end-wall friction: periodic or frictionless walls
+    with pytest.raises(StressError, match=r"scene.json: derived.particle_density_si is missing$"):
+        density_from_scene(tmp_path)
+    (tmp_path / "scene.json").write_text('{"scene": {}, "derived": {}}')
+    with pytest.raises(StressError, match=r"scene.json: scene.friction.particle_particle is missing$"):
+        friction_from_scene(tmp_path)
