@@ -30,7 +30,6 @@ costs on synthetic series with a known mean (``benchmarks/stopping_coverage.py``
 ``docs/dem.md``).
 """
 
-import json
 import math
 import tempfile
 from pathlib import Path
@@ -40,6 +39,7 @@ from scipy import stats
 
 from dem_cases.runner import StopDecision
 from drumflow_base.errors import DrumflowError
+from drumflow_base.run_record import SCENE_NAME, read_scene
 from model import fit_profile_file
 from postproc.errors import SteadyStateError
 from postproc.geometry import DrumGeometry
@@ -104,8 +104,7 @@ class ErrorTarget:
     @classmethod
     def for_run(cls, rundir: str | Path, coarse_grain: dict | None = None, fit: dict | None = None):
         """The check of the run in `rundir`, with the targets its ``scene.json`` asks for; None if it asks none."""
-        data = json.loads((Path(rundir) / "scene.json").read_text())
-        target = data["derived"].get("stop_check")
+        target = read_scene(Path(rundir) / SCENE_NAME).stop_check
         if target is None:
             return None
         fit = fit or {}
@@ -115,15 +114,14 @@ class ErrorTarget:
     def __call__(self, rundir: Path, step: int) -> StopDecision:
         """Whether the run in `rundir` may stop averaging at `step` (every frame up to it is written)."""
         rundir = Path(rundir)
-        scene_json = rundir / "scene.json"
-        derived = json.loads(scene_json.read_text())["derived"]
-        binary = derived.get("dump_format") == "binary"
-        pattern = derived.get("dump_pattern") or ("dumps/drum.*.bin" if binary else "dumps/drum.*.lammpsdump")
+        scene = read_scene(rundir / SCENE_NAME)
+        binary = scene.dump_format == "binary"
+        pattern = scene.dump_pattern or ("dumps/drum.*.bin" if binary else "dumps/drum.*.lammpsdump")
         frames = [path for path in rundir.glob(pattern) if _step_of(path) is not None and _step_of(path) <= step]
         if not frames:
             return StopDecision(False, "no frames yet")
         try:
-            profile = coarse_grain_dumps(sorted(frames, key=_step_of), DrumGeometry.from_scene(scene_json),
+            profile = coarse_grain_dumps(sorted(frames, key=_step_of), DrumGeometry.from_scene(scene.path),
                                          self.settings)
             with tempfile.TemporaryDirectory(prefix="drumflow-check-") as tmp:
                 path = Path(tmp) / "profiles.csv"
