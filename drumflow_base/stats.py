@@ -16,12 +16,14 @@ the model's profile fits, the regime fits and the campaign's verdicts.
 """
 
 import math
+from collections.abc import Mapping
 
 import numpy as np
 
 __all__ = [
     "birge_scale",
     "birge_variance",
+    "json_safe",
     "weighted_line",
     "weighted_polynomial",
 ]
@@ -149,3 +151,41 @@ def weighted_line(x, y, err):
     ([1.0, -0.5], 0.0, 0)
     """
     return weighted_polynomial(x, y, err, 1)
+
+
+def json_safe(value, *, nan_to_none: bool = True):
+    """`value` made ready for strict JSON: numpy scalars as Python numbers, NaN and +-inf as None.
+
+    Mappings become dicts with string keys and tuples become lists, at any
+    depth; strings, Python numbers, booleans and None pass through.
+
+    Parameters
+    ----------
+    value : object
+        A number, a string, None, or mappings and sequences of them.
+    nan_to_none : bool, default True
+        Write NaN and +-inf as None (JSON null). With False they stay
+        floats, for a writer that must refuse them rather than hide them:
+        ``json.dumps(..., allow_nan=False)`` then raises.
+
+    Returns
+    -------
+    object
+        What :func:`json.dumps` writes without a ``default`` hook.
+
+    Examples
+    --------
+    >>> json_safe({"chi2": np.float64(3.5), "dof": np.int64(2), "p": float("nan"), "cases": (1, np.inf)})
+    {'chi2': 3.5, 'dof': 2, 'p': None, 'cases': [1, None]}
+    >>> json_safe([np.float32(0.5), float("-inf")], nan_to_none=False)
+    [0.5, -inf]
+    """
+    if isinstance(value, Mapping):
+        return {str(k): json_safe(v, nan_to_none=nan_to_none) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [json_safe(v, nan_to_none=nan_to_none) for v in value]
+    if hasattr(value, "item") and not isinstance(value, str):
+        value = value.item()
+    if nan_to_none and isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value

@@ -53,6 +53,7 @@ import numpy as np
 import pandas as pd
 
 from drumflow_base.profile_table import PROFILE_COLUMNS
+from drumflow_base.stats import json_safe
 from postproc.dumps import DumpFrame, expand_dump_paths, read_dumps, scan_dumps
 from postproc.errors import EmptyStripError, SettingsError
 from postproc.geometry import (
@@ -410,7 +411,7 @@ class DepthProfile:
     def sidecar(self) -> dict:
         """The sidecar JSON content: metadata plus the per-frame time series."""
         out = dict(self.metadata)
-        out["time_series"] = {k: (None if v is None else [_json_float(x) for x in v]) for k, v in self.time_series.items()}
+        out["time_series"] = {k: (None if v is None else [json_safe(x) for x in v]) for k, v in self.time_series.items()}
         return out
 
     def write(self, csv_path: str | Path) -> tuple[Path, Path]:
@@ -435,15 +436,6 @@ class DepthProfile:
         text = self.to_dataframe().to_csv(index=False, float_format="%.10g", lineterminator="\n")
         sidecar = json.dumps(self.sidecar(), indent=2, allow_nan=False) + "\n"
         return write_profile_table(csv_path, text, sidecar)
-
-
-def _json_float(value):
-    if value is None:
-        return None
-    if isinstance(value, (int, np.integer)):
-        return int(value)
-    value = float(value)
-    return value if math.isfinite(value) else None
 
 
 def noise_floor(z, velocity_rel, velocity_rel_err, deep_depth: float, *, wall_rows: float = 1.5) -> dict:

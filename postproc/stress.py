@@ -865,6 +865,7 @@ def write_stress_profile(profile: DepthProfile, stress: StressProfile, csv_path:
     import json
 
     from drumflow_base.profile_table import write_profile_table
+    from drumflow_base.stats import json_safe
 
     csv_path = Path(csv_path)
     if csv_path.suffix == ".json":
@@ -875,14 +876,8 @@ def write_stress_profile(profile: DepthProfile, stress: StressProfile, csv_path:
     text = table.to_csv(index=False, float_format="%.10g", lineterminator="\n")
     sidecar = profile.sidecar()
     sidecar["stress"] = stress.metadata
-    body = json.dumps(sidecar, indent=2, allow_nan=False, default=_json_default) + "\n"
+    body = json.dumps(json_safe(sidecar, nan_to_none=False), indent=2, allow_nan=False) + "\n"
     return write_profile_table(csv_path, text, body)
-
-
-def _json_default(value):
-    if isinstance(value, np.generic):
-        return value.item()
-    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
 
 
 def density_from_scene(scene_json: str | Path) -> float:

@@ -50,6 +50,7 @@ from drumflow.campaign.shapes import compare_forms, measure_case
 from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS, Settings, judge_claims
 from drumflow_base.io import atomic_open, write_json
 from drumflow_base.profile_table import read_profile_table
+from drumflow_base.stats import json_safe
 from model import fit_profile_file
 from model.errors import ModelError
 from model.profile_fit import DEFAULT_WALL_MARGIN
@@ -423,19 +424,6 @@ def judge_campaign(rows: Sequence[Mapping], *, wall_margin: float = DEFAULT_WALL
     }
 
 
-def _jsonable(value):
-    """`value` with every non-finite float as None and numpy scalars as Python ones, for strict JSON."""
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_jsonable(v) for v in value]
-    if hasattr(value, "item") and not isinstance(value, str):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
-
-
 def _csv_value(value):
     if value is None:
         return ""
@@ -451,7 +439,7 @@ def judge_campaign_file(case_table: str | Path, outdir: str | Path, *, wall_marg
     Everything is read and computed before anything is written; each file is
     written atomically.
     """
-    result = _jsonable(judge_campaign(read_case_table(case_table), wall_margin=wall_margin, settings=settings))
+    result = json_safe(judge_campaign(read_case_table(case_table), wall_margin=wall_margin, settings=settings))
     outdir = Path(outdir)
     with atomic_open(outdir / "verdicts.csv") as handle:
         writer = csv.DictWriter(handle, fieldnames=VERDICT_COLUMNS, lineterminator="\n", extrasaction="ignore")

@@ -40,6 +40,7 @@ from scipy import stats
 from dem_cases.runner import StopDecision
 from drumflow_base.errors import DrumflowError
 from drumflow_base.run_record import SCENE_NAME, read_scene
+from drumflow_base.stats import json_safe
 from model import fit_profile_file
 from postproc.errors import SteadyStateError
 from postproc.geometry import DrumGeometry
@@ -133,7 +134,7 @@ class ErrorTarget:
         errors = relative_errors(record)
         summary = {"frames": len(frames), "frames_used": meta["frames_used"], "steady": bool(meta["steady"]),
                    "fit_status": record.get("status"),
-                   "errors": {name: _json(errors[name]) for name in self.targets}}
+                   "errors": {name: json_safe(errors[name]) for name in self.targets}}
         if not meta["steady"]:
             return StopDecision(False, f"not steady yet: {meta['steady_reason']}", summary)
         missed = [f"{name} {_percent(errors[name])} > {_percent(limit)}" for name, limit in self.targets.items()
@@ -152,10 +153,6 @@ def _step_of(path: Path) -> int | None:
 
 def _percent(value: float) -> str:
     return f"{100 * value:.1f}%" if math.isfinite(value) else "none"
-
-
-def _json(value: float) -> float | None:
-    return value if math.isfinite(value) else None
 
 
 def _ar1(rng: np.random.Generator, replicates: int, frames: int, phi: float) -> np.ndarray:

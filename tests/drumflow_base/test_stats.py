@@ -1,6 +1,7 @@
-"""drumflow_base.stats: Birge widening and weighted fits, by hand, against known truths and at their edges."""
+"""drumflow_base.stats: Birge widening, weighted fits and JSON-safe values, by hand, against known truths and at their edges."""
 
 import doctest
+import json
 import math
 
 import numpy as np
@@ -8,7 +9,7 @@ import pytest
 from numpy.testing import assert_allclose
 
 import drumflow_base.stats
-from drumflow_base.stats import birge_scale, birge_variance, weighted_line, weighted_polynomial
+from drumflow_base.stats import birge_scale, birge_variance, json_safe, weighted_line, weighted_polynomial
 
 
 def test_docstring_examples():
@@ -102,3 +103,26 @@ def test_as_many_points_as_parameters_leaves_no_dof_and_nan_data_give_nan():
     assert dof == 0 and chi2 == pytest.approx(0.0, abs=1e-20) and birge_scale(chi2, dof) == 1.0
     coef, _, chi2, _ = weighted_line([0.0, 1.0, 2.0], [1.0, np.nan, 5.0], [1.0, 1.0, 1.0])
     assert np.isnan(coef).all() and math.isnan(chi2)
+
+
+def test_json_safe_writes_strict_json_with_null_for_what_was_not_measured():
+    value = {"gamma0": np.float64(0.5), "n": np.int64(7), "ok": np.bool_(True), "lam": math.nan,
+             "series": [np.float32(0.25), -math.inf, None], "pair": (1, "holds"), 3: "three"}
+    safe = json_safe(value)
+    assert safe == {"gamma0": 0.5, "n": 7, "ok": True, "lam": None, "series": [0.25, None, None], "pair": [1, "holds"],
+                    "3": "three"}
+    assert type(safe["gamma0"]) is float and type(safe["n"]) is int and type(safe["ok"]) is bool
+    assert json.loads(json.dumps(safe, allow_nan=False)) == safe
+
+
+def test_json_safe_can_keep_non_finite_values_for_a_writer_that_refuses_them():
+    safe = json_safe({"x": [np.float64(math.nan)]}, nan_to_none=False)
+    assert math.isnan(safe["x"][0]) and type(safe["x"][0]) is float
+    with pytest.raises(ValueError, match="Out of range float values"):
+        json.dumps(safe, allow_nan=False)
+
+
+@pytest.mark.parametrize("value", [0.0, -0.0, 5e-324, 1e308, -7, "nan", "", None, False])
+def test_json_safe_passes_plain_values_through(value):
+    assert type(json_safe(value)) is type(value) and json_safe(value) == value
+    assert json.dumps(json_safe(value)) == json.dumps(value)
