@@ -25,6 +25,7 @@ import json
 from pathlib import Path
 
 from drumflow_base.io import write_json
+from drumflow_base.run_record import read_diagnostics, read_scene
 
 ROOT = Path(__file__).resolve().parents[1]
 GOAL_CORE_HOURS = 1.5
@@ -60,8 +61,9 @@ def summarize(workdir: Path, config: str) -> dict:
     if len(runs) != 1:
         raise SystemExit(f"{workdir}: expected one finished run_liggghts case, found {len(runs)}")
     case = runs[0].parent.name
-    diagnostics = json.loads(runs[0].read_text())
-    scene = json.loads((workdir / "results" / "render_deck" / case / "scene.json").read_text())
+    diagnostics = read_diagnostics(runs[0], require=("cpu_time_s", "atoms", "steps_done", "steps_total",
+                                                        "wall_time_s", "nprocs"))
+    scene = read_scene(workdir / "results" / "render_deck" / case).as_dict()
     fit_path = workdir / "results" / "fit_profile" / case / "fit.json"
     if fit_path.exists():  # the case's own fit (Eq. 11)
         fit = json.loads(fit_path.read_text())
@@ -71,11 +73,11 @@ def summarize(workdir: Path, config: str) -> dict:
         [fit] = [c for c in json.loads(next((workdir / "results" / "judge_campaign").glob("*/campaign.json"))
                                        .read_text())["cases"] if c["case"] == case]
         values = creep = fit
-    stop = diagnostics.get("average_stop") or {}
-    cpu = float(diagnostics["cpu_time_s"])
+    stop = diagnostics.average_stop or {}
+    cpu = diagnostics.cpu_time_s
     with (workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv").open(newline="") as handle:
         snakemake_cpu = float(list(csv.DictReader(handle, delimiter="\t"))[-1]["cpu_time"])
-    work = diagnostics["atoms"] * diagnostics["steps_done"]
+    work = diagnostics.atoms * diagnostics.steps_done
     return {
         "config": config,
         "case": case,
@@ -87,17 +89,17 @@ def summarize(workdir: Path, config: str) -> dict:
         "core_hours": cpu / 3600.0,
         "within_goal": cpu / 3600.0 <= GOAL_CORE_HOURS,
         "snakemake_benchmark_cpu_time": snakemake_cpu,
-        "wall_time_s": diagnostics["wall_time_s"],
+        "wall_time_s": diagnostics.wall_time_s,
         "particle_steps": work,
         "particle_steps_per_core_second": work / cpu,
-        "nprocs": diagnostics["nprocs"],
-        "atoms": diagnostics["atoms"],
-        "steps_done": diagnostics["steps_done"],
-        "steps_total": diagnostics["steps_total"],
+        "nprocs": diagnostics.nprocs,
+        "atoms": diagnostics.atoms,
+        "steps_done": diagnostics.steps_done,
+        "steps_total": diagnostics.steps_total,
         "average_stop": {k: stop.get(k) for k in ("until_error", "met", "stopped", "average_time", "average_time_max",
                                                   "check_cpu_time_s")} if stop else None,
         "checks": [{k: c.get(k) for k in ("step", "frames", "frames_used", "steady", "stop", "errors")} for c in stop.get("checks", [])],
-        "flow_regime": diagnostics.get("flow_regime"),
+        "flow_regime": diagnostics.flow_regime,
         "steady": fit.get("steady"),
         "steady_reason": fit.get("steady_reason"),
         "status": fit.get("status"),

@@ -55,6 +55,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from drumflow_base.run_record import read_diagnostics, read_scene  # noqa: E402
 from postproc.contacts import read_contacts  # noqa: E402
 from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps  # noqa: E402
 from postproc.geometry import DrumGeometry, strip_sampled_width  # noqa: E402
@@ -93,8 +94,7 @@ def render(name: str) -> Path:
     subprocess.run([sys.executable, "-m", "dem_cases", "render", str(scene), "-o", str(rundir), "--dump-format",
                     "binary"], check=True, cwd=ROOT)
     if stress_atom:
-        derived = json.loads((rundir / "scene.json").read_text())["derived"]
-        every = derived["dump_every_steps"]
+        every = read_scene(rundir, require=("dump_every_steps",)).dump_every_steps
         rotate = rundir / "rotate.lmp"
         lines = rotate.read_text().splitlines()
         last_run = max(i for i, line in enumerate(lines) if line.startswith("run "))
@@ -133,10 +133,10 @@ def cost_table() -> list[dict]:
     for name in ("h20_omega0.02", "h20_omega0.02_nocontacts"):
         rundir = RUNS / name
         timing = json.loads((rundir / "timing.json").read_text())
-        diagnostics = json.loads((rundir / "diagnostics.json").read_text())
+        diagnostics = read_diagnostics(rundir, require=("liggghts_loop_time_s", "steps_done"))
         row = {"case": name, "contacts": CASES[name][1], "wall_s": round(timing["wall_s"], 1),
-               "cpu_s": round(timing["cpu_s"], 1), "liggghts_loop_time_s": round(diagnostics["liggghts_loop_time_s"], 1),
-               "steps": diagnostics["steps_done"]}
+               "cpu_s": round(timing["cpu_s"], 1), "liggghts_loop_time_s": round(diagnostics.liggghts_loop_time_s, 1),
+               "steps": diagnostics.steps_done}
         for label, pattern in (("atoms", "drum.*.bin"), ("pair", "pair_contacts.*.local"),
                                ("wall", "wall_contacts.*.local")):
             count, size = disk_per_frame(rundir, pattern)

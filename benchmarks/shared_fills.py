@@ -34,26 +34,27 @@ import yaml
 
 from dem_cases.fills import fill_source
 from drumflow_base.io import write_json
+from drumflow_base.run_record import read_diagnostics, read_scene
 
 REPO = Path(__file__).resolve().parents[1]
 
 
 def _case_record(workdir: Path, case: str) -> dict:
     run = workdir / "results" / "run_liggghts" / case
-    diagnostics = json.loads((run / "diagnostics.json").read_text())
-    scene = json.loads((run / "scene.json").read_text())["derived"]
+    diagnostics = read_diagnostics(run, require=("nprocs", "wall_time_s", "resumed_from"))
+    scene = read_scene(run, require=("particle_count", "steps"))
     fit = json.loads((workdir / "results" / "fit_profile" / case / "fit.json").read_text())
     source = fill_source(run)
     return {
         "case": case,
         "branched_from": Path(source["fill_dir"]).name if source else None,
-        "particle_count": scene["particle_count"],
-        "steps_fill": scene["steps"]["fill"],
-        "steps_total": scene["steps"]["total"],
-        "nprocs": diagnostics["nprocs"],
-        "run_cpu_time_s": diagnostics["cpu_time_s"],
-        "run_wall_time_s": diagnostics["wall_time_s"],
-        "resumed_from": diagnostics["resumed_from"],
+        "particle_count": scene.particle_count,
+        "steps_fill": scene.steps.fill,
+        "steps_total": scene.steps.total,
+        "nprocs": diagnostics.nprocs,
+        "run_cpu_time_s": diagnostics.cpu_time_s,
+        "run_wall_time_s": diagnostics.wall_time_s,
+        "resumed_from": list(diagnostics.resumed_from),
         "theta_deg": fit["theta_deg"],
         "theta_err_deg": fit["theta_err_deg"],
         "gamma0": fit["fit"]["gamma0"],

@@ -67,6 +67,7 @@ from dem_cases.schedule import SETTLE_TIME, plan_fill
 from dem_cases.spec import Duration, Scene, builtin_scene, load_scene, parse_scene
 from drumflow_base.errors import DrumflowError
 from drumflow_base.io import atomic_open, write_json
+from drumflow_base.run_record import read_diagnostics, read_scene
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_WORKDIR = Path("/tmp/drumflow-stability")
@@ -269,17 +270,16 @@ def surface_shape(rundir: Path, scene: Scene) -> dict:
     from postproc.errors import PostprocError
     from postproc.geometry import DrumGeometry, find_free_surface
 
-    data = json.loads((rundir / "scene.json").read_text())
-    derived = data["derived"]
-    start = derived["steps"]["fill"] + derived["steps"]["transient"]
+    rendered = read_scene(rundir, require=("steps", "particle_count"))
+    start = rendered.average_start
     files = sorted((rundir / "dumps").glob("drum.*.bin"))
     headers = [h for h in scan_dumps(files) if h.step > start]
     if not headers:
         return {"surface_note": "no dumps in the averaging phase"}
     geometry = DrumGeometry.from_scene(rundir)
     radius, thickness = scene.drum.radius, scene.drum.thickness
-    settled = json.loads((rundir / "diagnostics.json").read_text())["fill_fraction_settled"]
-    count = derived["particle_count"]
+    settled = read_diagnostics(rundir, require=("fill_fraction_settled",)).fill_fraction_settled
+    count = rendered.particle_count
     packing = count * (math.pi / 6.0) / (thickness * settled * math.pi * radius**2)
     width = 1.5
     sums, weights, thetas, failures = None, None, [], 0
@@ -346,7 +346,7 @@ def run_one(case: Case, workdir: Path, log) -> dict:
     if rundir.exists():
         shutil.rmtree(rundir)
     render_deck(scene, rundir, dump_format="binary")
-    derived = json.loads((rundir / "scene.json").read_text())["derived"]
+    rendered = read_scene(rundir, require=("steps", "particle_count"))
     record: dict[str, Any] = {"group": case.group, "case": case.name, "updates": case.updates,
                               "inside_schema": outside is None, "schema_refusal": outside, "notes": case.notes}
     cpu0, wall0 = _children_cpu(), time.monotonic()
@@ -358,11 +358,11 @@ def run_one(case: Case, workdir: Path, log) -> dict:
             diagnostics = None
             record["status"] = "failed"
             record["failure"] = str(exc).replace(str(rundir), "<case>")
-            record.update(_failure_details(rundir, derived))
+            record.update(_failure_details(rundir, rendered.derived))
     record["cpu_s"] = round(_children_cpu() - cpu0, 2)
     record["wall_s"] = round(time.monotonic() - wall0, 2)
-    record["steps_total"] = derived["steps"]["total"]
-    record["particle_count"] = derived["particle_count"]
+    record["steps_total"] = rendered.steps.total
+    record["particle_count"] = rendered.particle_count
     if diagnostics is not None:
         try:
             record.update(surface_shape(rundir, scene))
@@ -401,7 +401,7 @@ def _round(value):
 
 def table_row(rundir: Path) -> dict:
     record = json.loads((rundir / "record.json").read_text())
-    data = json.loads((rundir / "scene.json").read_text())
+    data = read_scene(rundir).as_dict()
     scene, derived = data["scene"], data["derived"]
     row = {key: record.get(key) for key in COLUMNS if key in record}
     row.update({
@@ -452,7 +452,7 @@ def _series(workdir: Path, group: str, case: str) -> tuple[np.ndarray, np.ndarra
     rundir = workdir / group / case
     if not (rundir / "record.json").exists() or json.loads((rundir / "record.json").read_text())["status"] != "finished":
         return None
-    data = json.loads((rundir / "scene.json").read_text())
+    data = read_scene(rundir).as_dict()
     rows, loops, _ = merged_rows(previous_logs(rundir))
     diagnostics = compute_diagnostics(data, rows, loops, resumed_from=[], wall_time_s=0.0, nprocs=1)
     series = diagnostics["series"]

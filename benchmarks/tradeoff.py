@@ -60,6 +60,7 @@ sys.path.insert(0, str(ROOT))
 
 from drumflow.campaign.statistics import verdict_from_bounds
 from drumflow.campaign.tradeoff import compare_to_reference, error_law, pooled_scatter
+from drumflow_base.run_record import DiagnosticsRecord, SceneRecord, read_diagnostics, read_scene
 
 CAMPAIGN_CONFIG = yaml.safe_load((ROOT / "benchmarks" / "tradeoff.yaml").read_text())
 BASE_SETTINGS = CAMPAIGN_CONFIG["coarse_grain"]
@@ -119,11 +120,11 @@ def _benchmark(path: Path) -> dict:
     return {"s": float(row["s"]), "cpu_time": float(row["cpu_time"]) if row["cpu_time"] != "NA" else math.nan}
 
 
-def _diagnostics(workdir: Path, case: str) -> dict:
-    return json.loads((workdir / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
+def _diagnostics(workdir: Path, case: str) -> DiagnosticsRecord:
+    return read_diagnostics(workdir / "results" / "run_liggghts" / case)
 
 
-def dem_cpu(workdir: Path, case: str, diagnostics: dict | None = None) -> float:
+def dem_cpu(workdir: Path, case: str, diagnostics: DiagnosticsRecord | None = None) -> float:
     """A run's LIGGGHTS CPU seconds: diagnostics' ``cpu_time_s``, or Snakemake's benchmark ``cpu_time``.
 
     Snakemake samples a job's processes every second for its first 30 s, then
@@ -134,8 +135,8 @@ def dem_cpu(workdir: Path, case: str, diagnostics: dict | None = None) -> float:
     took 184-1,293 s of loop time for 159-206 s of CPU).
     """
     diagnostics = diagnostics if diagnostics is not None else _diagnostics(workdir, case)
-    if diagnostics.get("cpu_time_s"):
-        return float(diagnostics["cpu_time_s"])
+    if diagnostics.cpu_time_s:
+        return diagnostics.cpu_time_s
     bench = _benchmark(workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv")
     wall = bench["s"]
     last_sample = wall if wall <= 30.0 else 30.0 * math.floor(wall / 30.0)
@@ -158,12 +159,12 @@ def _quantities(record: dict) -> dict:
     }
 
 
-def _scene(workdir: Path, case: str) -> dict:
-    return json.loads((workdir / "results" / "render_deck" / case / "scene.json").read_text())
+def _scene(workdir: Path, case: str, require: tuple[str, ...] = ("seed",)) -> SceneRecord:
+    return read_scene(workdir / "results" / "render_deck" / case, require=require)
 
 
-def _field(scene: dict, dotted: str):
-    value = scene["scene"]
+def _field(scene: SceneRecord, dotted: str):
+    value = scene.scene
     for part in dotted.split("."):
         value = value.get(part) if isinstance(value, dict) else None
     return value
@@ -179,15 +180,15 @@ def collect_campaign(workdir: Path, knob_of_case) -> list[dict]:
         bench = workdir / "results" / "benchmarks"
         run = _benchmark(bench / "run_liggghts" / f"{case}.tsv")
         post = _benchmark(bench / "coarse_grain_profiles" / f"{case}.tsv")
-        rows.append({"case": case, "knob": knob, "value": value, "seed": scene["scene"]["seed"],
+        rows.append({"case": case, "knob": knob, "value": value, "seed": scene.seed,
                      "cpu_s": dem_cpu(workdir, case, diagnostics) + post["s"], "run_wall_s": run["s"],
-                     "liggghts_loop_s": diagnostics["liggghts_loop_time_s"],
+                     "liggghts_loop_s": diagnostics.liggghts_loop_time_s,
                      "run_benchmark_cpu_time": run["cpu_time"], "coarse_grain_wall_s": post["s"],
                      **_quantities(json.loads(fit_path.read_text()))})
     return rows
 
 
-def tradeoff_knob(case: str, scene: dict) -> tuple[str, object]:
+def tradeoff_knob(case: str, scene: SceneRecord) -> tuple[str, object]:
     """The knob and value of a tradeoff-campaign case, from its group label."""
     label = case.split("_")[1]
     knob, field = KNOB_OF_LABEL[label]
@@ -223,7 +224,7 @@ def wall_rows(walls: Path) -> list[dict]:
     for fit_path in sorted((walls / "results" / "run_liggghts").glob("*/fit.json")):
         case = fit_path.parent.name
         scene = _scene(walls, case)
-        rows.append({"case": case, "knob": "end_wall_geometry", "value": "mesh", "seed": scene["scene"]["seed"],
+        rows.append({"case": case, "knob": "end_wall_geometry", "value": "mesh", "seed": scene.seed,
                      "cpu_s": dem_cpu(walls, case), **_quantities(json.loads(fit_path.read_text()))})
     return rows
 
@@ -247,21 +248,19 @@ def window_rows(decide: Path) -> list[dict]:
     rows = []
     for case in DECIDE_SEEDS:
         rundir = decide / "results" / "run_liggghts" / case
-        scene = _scene(decide, case)
-        derived = scene["derived"]
-        steps = derived["steps"]
+        scene = _scene(decide, case, require=("seed", "steps", "dump_every_steps", "timestep_si"))
         dumps = sorted(int(p.name.split(".")[1]) for p in (rundir / "dumps").glob("drum.*.bin"))
-        average_start = steps["fill"] + steps["transient"]
+        average_start = scene.average_start
         first = next(i for i, step in enumerate(dumps) if step >= average_start)
-        dump_s = derived["dump_every_steps"] * derived["timestep_si"]
+        dump_s = scene.dump_every_steps * scene.timestep_si
         run_cpu = dem_cpu(decide, case)
         for seconds in WINDOWS_S:
             frames = round(seconds / dump_s)
             settings = {**BASE_SETTINGS, "start_frame": first, "stop_frame": min(first + frames, len(dumps))}
             quantities, cpu = _coarse_grain_and_fit(rundir, settings, omega=0.02)
-            window_steps = round(seconds / derived["timestep_si"])
-            share = (average_start + window_steps) / steps["total"]
-            rows.append({"case": case, "knob": "average_seconds", "value": seconds, "seed": scene["scene"]["seed"],
+            window_steps = round(seconds / scene.timestep_si)
+            share = (average_start + window_steps) / scene.steps.total
+            rows.append({"case": case, "knob": "average_seconds", "value": seconds, "seed": scene.seed,
                          "cpu_s": run_cpu * min(share, 1.0) + cpu, **quantities})
             print(f"window {seconds:g} s: {case} gamma0 {quantities['gamma0']:.4f}", flush=True)
     return rows

@@ -26,6 +26,8 @@ import math
 import sys
 from pathlib import Path
 
+from drumflow_base.run_record import read_diagnostics, read_scene
+
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "benchmarks"))
 OUT = ROOT / "benchmarks" / "results"
@@ -43,13 +45,13 @@ def _case_row(workdir: Path, case: str) -> dict:
     from tradeoff import dem_cpu
 
     run = workdir / "results" / "run_liggghts" / case
-    diagnostics = json.loads((run / "diagnostics.json").read_text())
+    diagnostics = read_diagnostics(run, require=("steps_done", "atoms"))
     fit = json.loads((workdir / "results" / "fit_profile" / case / "fit.json").read_text())
     values = fit.get("fit") or {}
-    stop = diagnostics.get("average_stop") or {}
-    scene = json.loads((workdir / "results" / "render_deck" / case / "scene.json").read_text())["derived"]
-    steps = scene["steps"]
-    average = (diagnostics["steps_done"] - steps["fill"] - steps["transient"]) * scene["timestep_si"]
+    stop = diagnostics.average_stop or {}
+    scene = read_scene(workdir / "results" / "render_deck" / case, require=("steps", "timestep_si"))
+    steps = scene.steps
+    average = (diagnostics.steps_done - steps.fill - steps.transient) * scene.timestep_si
     source = run / "fill_source.json"
     fill_key = json.loads(source.read_text())["fill_key"] if source.exists() else None
     fill_shared = fill_key is not None
@@ -57,8 +59,8 @@ def _case_row(workdir: Path, case: str) -> dict:
         "fill_key": fill_key,
         "cpu_s": dem_cpu(workdir, case, diagnostics),
         # the work done, exact and free of the machine's load: grains x steps, the fill's only if run here
-        "particle_steps": diagnostics["atoms"] * (diagnostics["steps_done"] - (steps["fill"] if fill_shared else 0)),
-        "fill_particle_steps": diagnostics["atoms"] * steps["fill"] if fill_shared else 0,
+        "particle_steps": diagnostics.atoms * (diagnostics.steps_done - (steps.fill if fill_shared else 0)),
+        "fill_particle_steps": diagnostics.atoms * steps.fill if fill_shared else 0,
         "check_cpu_s": stop.get("check_cpu_time_s", 0.0),
         "average_s": average,
         "stopped": bool(stop.get("stopped", False)),
@@ -159,8 +161,8 @@ def main(argv=None) -> int:
         work, stopped, known = fill_work, 0, True
         for name in sorted(until_cases):
             case = until_cases[name]
-            diagnostics = json.loads((args.until / "results" / "run_liggghts" / case / "diagnostics.json").read_text())
-            scene = json.loads((args.until / "results" / "render_deck" / case / "scene.json").read_text())["derived"]
+            diagnostics = read_diagnostics(args.until / "results" / "run_liggghts" / case).data
+            scene = read_scene(args.until / "results" / "render_deck" / case, require=("steps",)).derived
             step = replay(diagnostics, scene, targets)
             if step is None:
                 known = False

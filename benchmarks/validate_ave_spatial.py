@@ -50,6 +50,7 @@ import pandas as pd
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from drumflow_base.run_record import read_scene  # noqa: E402
 from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps  # noqa: E402
 from postproc.geometry import DrumGeometry, FreeSurface  # noqa: E402
 from postproc.profiles import ProfileSettings, coarse_grain  # noqa: E402
@@ -95,13 +96,12 @@ def render_and_run(rundir: Path) -> float:
     scene.write_text(SCENE)
     python = sys.executable
     subprocess.run([python, "-m", "dem_cases", "render", str(scene), "-o", str(rundir)], check=True, cwd=ROOT)
-    derived = json.loads((rundir / "scene.json").read_text())["derived"]
-    every = int(derived["dump_every_steps"])
-    d = float(derived["grain_diameter_si"])
+    scene = read_scene(rundir, require=("dump_every_steps", "grain_diameter_si", "dump_columns"))
+    every, d = scene.dump_every_steps, scene.grain_diameter_si
     rotate = rundir / "rotate.lmp"
     lines = rotate.read_text().splitlines()
     run_at = next(i for i, line in enumerate(lines) if line.startswith("run "))
-    columns = " ".join(derived["dump_columns"])
+    columns = " ".join(scene.dump_columns)
     extra = [
         "# postproc validation: a binary dump of the same frames, and LIGGGHTS' own cell averages",
         f"dump frames_bin all custom {every} dumps/drum.*.bin {columns}",
@@ -254,8 +254,7 @@ def main(argv=None) -> int:
     else:
         wall = float((rundir / "wall_time_s.txt").read_text())
     geometry = DrumGeometry.from_scene(rundir / "scene.json")
-    derived = json.loads((rundir / "scene.json").read_text())["derived"]
-    every = int(derived["dump_every_steps"])
+    every = read_scene(rundir, require=("dump_every_steps",)).dump_every_steps
     thickness = geometry.thickness
     d = geometry.grain_diameter_si
     blocks = read_ave_spatial(rundir / "ave_spatial.txt")
