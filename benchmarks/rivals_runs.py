@@ -43,7 +43,6 @@ import argparse
 import csv
 import json
 import math
-import resource
 import subprocess
 import sys
 import time
@@ -55,7 +54,7 @@ import yaml
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from drumflow_base.run_record import read_diagnostics, read_scene  # noqa: E402
+from drumflow_base.run_record import children_cpu_s, read_diagnostics, read_scene  # noqa: E402
 from postproc.contacts import read_contacts  # noqa: E402
 from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps  # noqa: E402
 from postproc.geometry import DrumGeometry, strip_sampled_width  # noqa: E402
@@ -111,12 +110,11 @@ def render(name: str) -> Path:
 
 def run(name: str) -> dict:
     rundir = render(name)
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    before = children_cpu_s()
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "dem_cases", "run", str(rundir)], check=True, cwd=ROOT)
     wall = time.perf_counter() - start
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    cpu = children_cpu_s() - before
     (rundir / "timing.json").write_text(json.dumps({"wall_s": wall, "cpu_s": cpu}) + "\n")
     return {"wall_s": wall, "cpu_s": cpu}
 

@@ -47,7 +47,6 @@ import argparse
 import csv
 import json
 import math
-import os
 import shutil
 import sys
 import time
@@ -67,7 +66,7 @@ from dem_cases.schedule import SETTLE_TIME, plan_fill
 from dem_cases.spec import Duration, Scene, builtin_scene, load_scene, parse_scene
 from drumflow_base.errors import DrumflowError
 from drumflow_base.io import atomic_open, write_json
-from drumflow_base.run_record import read_diagnostics, read_scene
+from drumflow_base.run_record import children_cpu_s, read_diagnostics, read_scene
 
 HERE = Path(__file__).resolve().parent
 DEFAULT_WORKDIR = Path("/tmp/drumflow-stability")
@@ -231,11 +230,6 @@ def build_scene(case: Case) -> tuple[Scene, str | None]:
 # --- running ------------------------------------------------------------------------------
 
 
-def _children_cpu() -> float:
-    times = os.times()
-    return times.children_user + times.children_system
-
-
 def _failure_details(rundir: Path, derived: dict) -> dict:
     rows, _, _ = merged_rows(previous_logs(rundir))
     if not rows:
@@ -349,7 +343,7 @@ def run_one(case: Case, workdir: Path, log) -> dict:
     rendered = read_scene(rundir, require=("steps", "particle_count"))
     record: dict[str, Any] = {"group": case.group, "case": case.name, "updates": case.updates,
                               "inside_schema": outside is None, "schema_refusal": outside, "notes": case.notes}
-    cpu0, wall0 = _children_cpu(), time.monotonic()
+    cpu0, wall0 = children_cpu_s(), time.monotonic()
     with open(rundir / "progress.txt", "w") as progress:
         try:
             diagnostics = run_case(rundir, nprocs=1, force=True, progress_stream=progress)
@@ -359,7 +353,7 @@ def run_one(case: Case, workdir: Path, log) -> dict:
             record["status"] = "failed"
             record["failure"] = str(exc).replace(str(rundir), "<case>")
             record.update(_failure_details(rundir, rendered.derived))
-    record["cpu_s"] = round(_children_cpu() - cpu0, 2)
+    record["cpu_s"] = round(children_cpu_s() - cpu0, 2)
     record["wall_s"] = round(time.monotonic() - wall0, 2)
     record["steps_total"] = rendered.steps.total
     record["particle_count"] = rendered.particle_count

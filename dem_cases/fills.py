@@ -39,7 +39,6 @@ import hashlib
 import json
 import math
 import os
-import resource
 import shutil
 import sys
 import time
@@ -71,6 +70,7 @@ from dem_cases.runner import (
 from dem_cases.schedule import Schedule, plan_schedule
 from dem_cases.spec import Scene
 from drumflow_base.io import atomic_open, write_json
+from drumflow_base.run_record import children_cpu_s
 
 FILL_DECK = "in.fill"
 FILL_MARKER = "fill.json"
@@ -203,11 +203,6 @@ def read_fill(filldir: str | Path) -> dict | None:
     return record
 
 
-def _children_cpu_s() -> float:
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
-
-
 def run_fill(filldir: str | Path, nprocs: int = 1, progress_stream=sys.stderr, *, force: bool = False) -> dict:
     """Run only the fill of a rendered folder and write ``fill.json``.
 
@@ -284,10 +279,10 @@ def _fill_locked(filldir: Path, data: dict, key: str, *, nprocs: int, force: boo
                "-log", LOG_NAME, "-echo", "none"]
     ke_limit = BLOWUP_FACTOR * expected * 0.5 * derived["particle_mass_si"] * derived["impact_speed_si"] ** 2
     log(f"{filldir.name}: filling the drum at rest ({expected} grains, {step} steps)")
-    started, cpu_before = time.monotonic(), _children_cpu_s()
+    started, cpu_before = time.monotonic(), children_cpu_s()
     returncode, parsed, stopped = _stream_run(command, filldir, ke_limit,
                                               Progress(f"{filldir.name} (fill)", step, progress_stream), log)
-    wall_time, cpu_time = time.monotonic() - started, _children_cpu_s() - cpu_before
+    wall_time, cpu_time = time.monotonic() - started, children_cpu_s() - cpu_before
     restart = filldir / "restart" / f"drum.{step}.restart"
     if stopped is not None:
         raise RunError(f"{filldir}: {stopped}")

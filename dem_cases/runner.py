@@ -55,7 +55,6 @@ import re
 import shutil
 import signal
 import struct
-import resource
 import subprocess
 import sys
 import time
@@ -69,7 +68,14 @@ from dem_cases.diagnostics import compute_diagnostics
 from dem_cases.errors import RenderError, RunError
 from dem_cases.logs import LogParser, ThermoRow, parse_log
 from drumflow_base.io import write_json
-from drumflow_base.run_record import DIAGNOSTICS_NAME, SCENE_NAME, RunRecordError, read_diagnostics, read_scene
+from drumflow_base.run_record import (
+    DIAGNOSTICS_NAME,
+    SCENE_NAME,
+    RunRecordError,
+    children_cpu_s,
+    read_diagnostics,
+    read_scene,
+)
 
 LOG_NAME = "log.liggghts"
 LOCK_NAME = "run.lock"
@@ -877,10 +883,10 @@ def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: d
     ]
     mass = derived["particle_mass_si"]
     ke_limit = BLOWUP_FACTOR * derived["particle_count"] * 0.5 * mass * derived["impact_speed_si"] ** 2
-    started, cpu_before = time.monotonic(), _children_cpu_s()
+    started, cpu_before = time.monotonic(), children_cpu_s()
     returncode, parsed, stopped = _stream_run(command, rundir, ke_limit,
                                               Progress(rundir.name, total, progress_stream), log, checks)
-    cpu = _children_cpu_s() - cpu_before
+    cpu = children_cpu_s() - cpu_before
     if checks is not None and checks.group_cpu_s is not None:
         cpu = max(cpu, checks.group_cpu_s)
     return returncode, parsed, stopped, time.monotonic() - started, cpu
@@ -903,9 +909,3 @@ def _process_group_cpu_s(pgid: int) -> float | None:
         if int(fields[2]) == pgid:  # field 5 of stat: the process group
             total += (int(fields[11]) + int(fields[12])) / ticks  # fields 14, 15: utime, stime
     return total
-
-
-def _children_cpu_s() -> float:
-    """User and system CPU seconds of this process's reaped children so far."""
-    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return usage.ru_utime + usage.ru_stime
