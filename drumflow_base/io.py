@@ -5,6 +5,9 @@ result file is written to a temporary sibling and renamed into place. A
 file that cannot be written (a path under a regular file, a read-only or
 full file system) is an :class:`OutputError`: one line naming the path and
 the reason, and nothing left behind, not even the folders made for it.
+
+Progress that goes to the terminal and to a log at once goes through a
+:class:`Tee`.
 """
 
 import errno
@@ -145,3 +148,36 @@ def write_json(path: str | os.PathLike, data: Any) -> None:
     with atomic_open(path) as handle:
         json.dump(data, handle, indent=2, sort_keys=False, allow_nan=False)
         handle.write("\n")
+
+
+class Tee:
+    """A text stream that writes to several streams, flushing each after every write.
+
+    The workflow's DEM jobs show their progress (percentage done, time left)
+    on the terminal and keep it in their log.
+
+    Parameters
+    ----------
+    *streams : file-like
+        Text streams with ``write`` and ``flush``.
+
+    Examples
+    --------
+    >>> import io
+    >>> terminal, log = io.StringIO(), io.StringIO()
+    >>> Tee(terminal, log).write("smoke: 50% of 900 steps\\n")
+    >>> terminal.getvalue() == log.getvalue() == "smoke: 50% of 900 steps\\n"
+    True
+    """
+
+    def __init__(self, *streams):
+        self.streams = streams
+
+    def write(self, text: str) -> None:
+        """Write `text` to every stream and flush each."""
+        for stream in self.streams:
+            stream.write(text)
+            stream.flush()
+
+    def flush(self) -> None:
+        """Nothing to do: every write is flushed already."""

@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from drumflow_base.errors import DrumflowError
-from drumflow_base.io import OutputError, atomic_open, check_output_path, write_json
+from drumflow_base.io import OutputError, Tee, atomic_open, check_output_path, write_json
 
 
 def test_a_failed_write_leaves_nothing(tmp_path):
@@ -95,3 +95,36 @@ def test_a_read_only_file_system_is_refused_early_and_on_write(small_tmpfs):
         check_output_path(target)
     with pytest.raises(OutputError, match=r"cannot write \(Read-only file system\)"):
         write_json(target, [])
+
+
+class _Counting:
+    """A stream that records what it was given and how often it was flushed."""
+
+    def __init__(self):
+        self.text, self.flushes = "", 0
+
+    def write(self, text):
+        self.text += text
+
+    def flush(self):
+        self.flushes += 1
+
+
+def test_a_tee_writes_everything_to_every_stream_and_flushes_each_write():
+    terminal, log = _Counting(), _Counting()
+    tee = Tee(terminal, log)
+    tee.write("case: 10% done\n")
+    tee.write("case: 20% done\n")
+    tee.flush()
+    for stream in (terminal, log):
+        assert stream.text == "case: 10% done\ncase: 20% done\n"
+        assert stream.flushes == 2  # one per write: a killed job's log still holds its last line
+
+
+def test_docstring_examples():
+    import doctest
+
+    import drumflow_base.io
+
+    result = doctest.testmod(drumflow_base.io)
+    assert result.failed == 0 and result.attempted > 0

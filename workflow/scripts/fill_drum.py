@@ -9,20 +9,7 @@ from pathlib import Path
 
 from dem_cases.deck import stage_run_folder
 from dem_cases.fills import run_fill
-
-
-class Tee:
-    def __init__(self, *streams):
-        self.streams = streams
-
-    def write(self, text):
-        for stream in self.streams:
-            stream.write(text)
-            stream.flush()
-
-    def flush(self):
-        pass
-
+from drumflow_base.io import Tee
 
 with open(snakemake.log[0], "a") as log:
     fill_dir = stage_run_folder(Path(snakemake.input.scene).parent, Path(snakemake.output.fill).parent)

@@ -11,20 +11,7 @@ from dem_cases.deck import stage_run_folder
 from dem_cases.fills import branch_from_fill
 from dem_cases.runner import run_case
 from drumflow.campaign.stopping import ErrorTarget
-
-
-class Tee:
-    def __init__(self, *streams):
-        self.streams = streams
-
-    def write(self, text):
-        for stream in self.streams:
-            stream.write(text)
-            stream.flush()
-
-    def flush(self):
-        pass
-
+from drumflow_base.io import Tee
 
 with open(snakemake.log[0], "a") as log:
     run_dir = stage_run_folder(Path(snakemake.input.scene).parent, Path(snakemake.output.diagnostics).parent)
