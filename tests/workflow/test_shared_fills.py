@@ -6,25 +6,10 @@ drum and fills its own. A smoke campaign with two groups and a case alone
 must plan two fills, and with ``dem.share_fills: false`` no fill at all.
 """
 
-import re
-
 import pytest
 import yaml
 
-from tests.workflow.workflow_helpers import CONFIG_DIR, run_snakemake, write_config
-
-
-def planned_jobs(dry_run_log: str) -> list[dict]:
-    """Each job of a dry run's log: its rule, its inputs and its wildcards."""
-    jobs = []
-    for block in re.split(r"\n(?=\S)", dry_run_log):
-        rule = re.match(r"(?:local)?rule (\w+):", block)
-        if rule:
-            inputs = re.search(r"^\s+input: (.*)$", block, flags=re.MULTILINE)
-            wildcards = re.search(r"^\s+wildcards: (.*)$", block, flags=re.MULTILINE)
-            jobs.append({"rule": rule[1], "input": inputs[1].split(", ") if inputs else [],
-                         "wildcards": wildcards[1] if wildcards else ""})
-    return jobs
+from tests.workflow.workflow_helpers import CONFIG_DIR, planned_jobs, run_snakemake, write_config
 
 
 def dry_run(workdir, config) -> list[dict]:

@@ -15,7 +15,6 @@ that run must show the Rivals views in Chromium.
 
 import csv
 import json
-import re
 from pathlib import Path
 
 import pytest
@@ -25,7 +24,7 @@ from drumflow.campaign.judge import read_case_table
 from drumflow.campaign.rivals import COMPARISON_COLUMNS, DETAIL_COLUMNS
 from model.rivals import MODELS
 from postproc.stress import STRESS_COLUMNS
-from tests.workflow.workflow_helpers import CONFIG_DIR, run_snakemake
+from tests.workflow.workflow_helpers import CONFIG_DIR, planned_jobs, run_snakemake
 
 pytestmark = [pytest.mark.workflow, pytest.mark.dem]
 
@@ -48,19 +47,6 @@ def write_config(path: Path) -> Path:
     }
     path.write_text(yaml.safe_dump(config, sort_keys=False))
     return path
-
-
-def planned_jobs(dry_run_log: str) -> list[dict]:
-    """Each job of a dry run's log: its rule, its input line and its wildcards."""
-    jobs = []
-    for block in re.split(r"\n(?=\S)", dry_run_log):
-        rule = re.match(r"(?:local)?rule (\w+):", block)
-        if rule:
-            inputs = re.search(r"^\s+input: (.*)$", block, flags=re.MULTILINE)
-            wildcards = re.search(r"^\s+wildcards: (.*)$", block, flags=re.MULTILINE)
-            jobs.append({"rule": rule[1], "input": inputs[1].split(", ") if inputs else [],
-                         "wildcards": wildcards[1] if wildcards else ""})
-    return jobs
 
 
 @pytest.fixture(scope="module")

@@ -1,6 +1,7 @@
 """Helpers for the workflow tests: Snakemake in a folder of its own, with a given config."""
 
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -42,3 +43,16 @@ def write_config(path: Path, base: str = "smoke.yaml", **changes) -> Path:
             config[key] = value
     path.write_text(yaml.safe_dump(config, sort_keys=False))
     return path
+
+
+def planned_jobs(dry_run_log: str) -> list[dict]:
+    """Each job of a dry run's log: its rule, its inputs (the paths of its input line) and its wildcards."""
+    jobs = []
+    for block in re.split(r"\n(?=\S)", dry_run_log):
+        rule = re.match(r"(?:local)?rule (\w+):", block)
+        if rule:
+            inputs = re.search(r"^\s+input: (.*)$", block, flags=re.MULTILINE)
+            wildcards = re.search(r"^\s+wildcards: (.*)$", block, flags=re.MULTILINE)
+            jobs.append({"rule": rule[1], "input": inputs[1].split(", ") if inputs else [],
+                         "wildcards": wildcards[1] if wildcards else ""})
+    return jobs
