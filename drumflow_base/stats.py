@@ -19,11 +19,14 @@ import math
 from collections.abc import Mapping
 
 import numpy as np
+from scipy import stats
 
 __all__ = [
     "birge_scale",
     "birge_variance",
+    "chi2_pvalue",
     "json_safe",
+    "verdict_from_bounds",
     "weighted_line",
     "weighted_polynomial",
 ]
@@ -86,6 +89,90 @@ def birge_scale(chi2: float, dof: int) -> float:
     (1.0, 1.0)
     """
     return math.sqrt(birge_variance(chi2, dof))
+
+
+def chi2_pvalue(chi2: float, dof: int) -> float | None:
+    """The probability of a chi^2 at least this large with `dof` degrees of freedom, or None when dof < 1.
+
+    Parameters
+    ----------
+    chi2 : float
+        chi^2 of the fit.
+    dof : int
+        Its degrees of freedom.
+
+    Returns
+    -------
+    float or None
+        ``scipy.stats.chi2.sf(chi2, dof)``; None when there is no degree of
+        freedom to judge the fit by.
+
+    Examples
+    --------
+    With two degrees of freedom the survival function is exp(-chi2 / 2):
+    chi^2 = 2 ln 20 = 5.99 is the 5% point.
+
+    >>> round(chi2_pvalue(2.0, 2), 6), round(math.exp(-1.0), 6)
+    (0.367879, 0.367879)
+    >>> round(chi2_pvalue(2.0 * math.log(20.0), 2), 12)
+    0.05
+    >>> chi2_pvalue(3.0, 0) is None
+    True
+    """
+    if dof < 1:
+        return None
+    return float(stats.chi2.sf(chi2, dof))
+
+
+def verdict_from_bounds(lo: float, hi: float, prediction: float, tolerance: float) -> str:
+    """``holds``, ``fails`` or ``inconclusive``: a 95% interval [`lo`, `hi`] against a prediction and a tolerance.
+
+    The measurement agrees (``holds``) when the whole interval of the
+    deviation from the prediction lies within +-`tolerance`, disagrees
+    (``fails``) when the whole interval lies outside, and is
+    ``inconclusive`` when it straddles a boundary (or a bound is NaN).
+    Any 95% interval will do: the normal one of a value and its standard
+    error, or Student's t interval of a mean over a few seeds.
+
+    Parameters
+    ----------
+    lo, hi : float
+        The 95% interval of the measured quantity (lo <= hi).
+    prediction : float
+        What the model predicts for it.
+    tolerance : float
+        The largest deviation |measured - prediction| that still agrees.
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    ValueError
+        If `tolerance` is not a finite number > 0.
+
+    Examples
+    --------
+    Deviations [-0.03, 0.04] lie within +-0.05, [-0.10, 0.02] reach past
+    -0.05, and [0.06, 0.09] lie wholly above +0.05:
+
+    >>> verdict_from_bounds(0.97, 1.04, 1.0, 0.05)
+    'holds'
+    >>> verdict_from_bounds(0.90, 1.02, 1.0, 0.05)
+    'inconclusive'
+    >>> verdict_from_bounds(1.06, 1.09, 1.0, 0.05)
+    'fails'
+    """
+    if not (tolerance > 0.0 and math.isfinite(tolerance)):
+        msg = f"tolerance={tolerance!r} must be a finite number > 0"
+        raise ValueError(msg)
+    lo, hi = lo - prediction, hi - prediction
+    if -tolerance <= lo and hi <= tolerance:
+        return "holds"
+    if hi < -tolerance or lo > tolerance:
+        return "fails"
+    return "inconclusive"
 
 
 def weighted_polynomial(x, y, err, degree: int, x0: float = 0.0):

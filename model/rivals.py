@@ -70,10 +70,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.linalg import solve_banded
 from scipy.optimize import least_squares
-from scipy.stats import chi2 as chi2_distribution
 
 from drumflow_base.profile_table import read_profile_table
-from drumflow_base.stats import birge_variance
+from drumflow_base.stats import birge_variance, chi2_pvalue
 from model.errors import FitError, ParameterError
 from model.fitting import fit_profile
 from model.profile_fit import DEFAULT_WALL_MARGIN, select_fit_rows
@@ -531,7 +530,7 @@ def _score(model, k, z, v, err, velocity, creep, parameters) -> ModelScore:
         return float(np.sqrt(np.mean(pull[mask] ** 2))) if np.any(mask) else None
 
     return ModelScore(model=model, n_params=k, n_points=n, chi2=chi2, chi2_red=chi2 / dof,
-                      p_value=float(chi2_distribution.sf(chi2, dof)), aic=chi2 + 2.0 * k, bic=chi2 + k * math.log(n),
+                      p_value=chi2_pvalue(chi2, dof), aic=chi2 + 2.0 * k, bic=chi2 + k * math.log(n),
                       creep_residual=rms(creep), layer_residual=rms(~creep), creep_rows=int(np.count_nonzero(creep)),
                       layer_rows=int(np.count_nonzero(~creep)), parameters=parameters, velocity=velocity)
 

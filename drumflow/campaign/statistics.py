@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import stats
 
-from drumflow_base.stats import birge_scale, weighted_line, weighted_polynomial
+from drumflow_base.stats import birge_scale, chi2_pvalue, verdict_from_bounds, weighted_line, weighted_polynomial
 
 __all__ = [
     "CONFIDENCE",
@@ -112,30 +112,6 @@ def verdict_from_interval(estimate: Estimate, prediction: float, tolerance: floa
     return verdict_from_bounds(*estimate.interval, prediction, tolerance)
 
 
-def verdict_from_bounds(lo: float, hi: float, prediction: float, tolerance: float) -> str:
-    """The rule of :func:`verdict_from_interval` for a 95% interval [`lo`, `hi`] given by its bounds.
-
-    For intervals that are not the normal one of an :class:`Estimate`, such
-    as Student's t interval of a mean over a few seeds.
-
-    Examples
-    --------
-    >>> verdict_from_bounds(0.97, 1.04, 1.0, 0.05)
-    'holds'
-    >>> verdict_from_bounds(0.90, 1.02, 1.0, 0.05)
-    'inconclusive'
-    """
-    if not (tolerance > 0.0 and math.isfinite(tolerance)):
-        msg = f"tolerance={tolerance!r} must be a finite number > 0"
-        raise ValueError(msg)
-    lo, hi = lo - prediction, hi - prediction
-    if -tolerance <= lo and hi <= tolerance:
-        return "holds"
-    if hi < -tolerance or lo > tolerance:
-        return "fails"
-    return "inconclusive"
-
-
 def decide_factor(estimate: Estimate, prediction: float, tolerance: float) -> float | None:
     """By how much the statistical variance must shrink for the interval to clear the nearer tolerance boundary.
 
@@ -152,13 +128,6 @@ def decide_factor(estimate: Estimate, prediction: float, tolerance: float) -> fl
     if estimate.stat_err == 0.0:
         return 1.0
     return max(1.0, estimate.stat_err**2 / (distance**2 - estimate.sys_err**2))
-
-
-def chi2_pvalue(chi2: float, dof: int) -> float | None:
-    """The probability of a chi^2 at least this large with `dof` degrees of freedom, or None when dof < 1."""
-    if dof < 1:
-        return None
-    return float(stats.chi2.sf(chi2, dof))
 
 
 def weighted_mean(values: Sequence[float], errors: Sequence[float]) -> tuple[Estimate, float, int]:

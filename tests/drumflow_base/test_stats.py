@@ -1,4 +1,4 @@
-"""drumflow_base.stats: Birge widening, weighted fits and JSON-safe values, by hand, against known truths and at their edges."""
+"""drumflow_base.stats: Birge widening, weighted fits, p-values, verdicts and JSON-safe values, by hand, against known truths and at their edges."""
 
 import doctest
 import json
@@ -9,7 +9,15 @@ import pytest
 from numpy.testing import assert_allclose
 
 import drumflow_base.stats
-from drumflow_base.stats import birge_scale, birge_variance, json_safe, weighted_line, weighted_polynomial
+from drumflow_base.stats import (
+    birge_scale,
+    birge_variance,
+    chi2_pvalue,
+    json_safe,
+    verdict_from_bounds,
+    weighted_line,
+    weighted_polynomial,
+)
 
 
 def test_docstring_examples():
@@ -126,3 +134,48 @@ def test_json_safe_can_keep_non_finite_values_for_a_writer_that_refuses_them():
 def test_json_safe_passes_plain_values_through(value):
     assert type(json_safe(value)) is type(value) and json_safe(value) == value
     assert json.dumps(json_safe(value)) == json.dumps(value)
+
+
+def test_p_values_by_hand():
+    assert chi2_pvalue(2.0, 2) == pytest.approx(math.exp(-1.0), rel=1e-14)  # two dof: exp(-chi2/2)
+    assert chi2_pvalue(3.841458820694124, 1) == pytest.approx(0.05, rel=1e-12)  # 1.96^2, the 5% point of one dof
+    assert chi2_pvalue(0.0, 5) == 1.0
+    assert chi2_pvalue(math.inf, 5) == 0.0
+    assert chi2_pvalue(3.0, 0) is None and chi2_pvalue(3.0, -1) is None
+
+
+def test_chi2_equal_to_a_large_dof_is_near_the_median():
+    for dof in (1000, 10000, 100000):
+        # the median of chi2 is dof (1 - 2 / (9 dof))^3, so chi2 = dof has a p-value just below 1/2
+        assert abs(chi2_pvalue(float(dof), dof) - 0.5) < 0.01
+    assert chi2_pvalue(1000.0, 1000) < chi2_pvalue(999.0, 1000)
+
+
+def test_p_values_of_true_fits_are_uniform():
+    rng = np.random.default_rng(2)
+    dof = 7
+    chi2 = np.sum(rng.standard_normal((20000, dof)) ** 2, axis=1)
+    p = np.array([chi2_pvalue(float(c), dof) for c in chi2])
+    assert abs(np.mean(p < 0.05) - 0.05) < 0.006 and abs(np.mean(p) - 0.5) < 0.01
+
+
+@pytest.mark.parametrize(("lo", "hi", "verdict"), [
+    (0.75, 1.25, "holds"),          # touching both boundaries still holds (binary-exact numbers)
+    (0.9, 1.1, "holds"),
+    (0.7, 1.0, "inconclusive"),     # crosses -tolerance
+    (1.0, 1.3, "inconclusive"),
+    (0.5, 1.5, "inconclusive"),     # too wide to say
+    (1.3, 1.6, "fails"),            # wholly above
+    (0.4, 0.7, "fails"),            # wholly below
+    (math.nan, 1.1, "inconclusive"),
+    (-math.inf, 1.1, "inconclusive"),
+])
+def test_the_interval_against_the_tolerance(lo, hi, verdict):
+    assert verdict_from_bounds(lo, hi, 1.0, 0.25) == verdict
+    assert verdict_from_bounds(lo - 1.0, hi - 1.0, 0.0, 0.25) == verdict  # only the deviation counts
+
+
+@pytest.mark.parametrize("tolerance", [0.0, -0.1, math.inf, math.nan])
+def test_a_tolerance_must_be_finite_and_positive(tolerance):
+    with pytest.raises(ValueError, match="must be a finite number > 0"):
+        verdict_from_bounds(0.0, 1.0, 0.5, tolerance)
