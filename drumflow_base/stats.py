@@ -11,6 +11,16 @@ Straight lines and polynomials are fitted by weighted least squares
 the inverse square of its error, and the covariance returned is the one the
 stated errors imply, before any widening.
 
+How well a fit describes the data is its chi^2 as a p-value with the real
+degrees of freedom (:func:`chi2_pvalue`). Whether a measurement agrees with
+a prediction is decided by its 95% interval against a tolerance
+(:func:`verdict_from_bounds`): an equivalence test, which asks whether the
+deviation is smaller than the tolerance allows rather than whether it is
+exactly zero.
+
+Results are written as strict JSON, which has no NaN or infinity: a number
+that could not be measured is written as null (:func:`json_safe`).
+
 Every package that fits or judges calls these, so that one rule holds for
 the model's profile fits, the regime fits and the campaign's verdicts.
 """
