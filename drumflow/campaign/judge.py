@@ -18,8 +18,9 @@ One row per case:
   seed: the independence tests and Eq. 17 compare cases within a family);
   ``theta_deg``, ``theta_err_deg`` and ``noise_floor``, which override the
   sidecar (the sidecar may be missing when they are given); ``cpu_s`` and
-  ``average_fraction`` (the CPU seconds of the case's DEM run and the share
-  of its steps spent averaging): an inconclusive verdict prices the new
+  ``average_fraction`` (the CPU seconds of the case's DEM run, in the
+  workflow the runner's ``cpu_time_s``, and the share of its steps spent
+  averaging): an inconclusive verdict prices the new
   seeds that would decide it from ``cpu_s``, whole runs each;
   ``average_fraction`` is carried into the case table as a record only
   (it priced longer averaging before ``decide_with`` asked for seeds,
@@ -37,7 +38,6 @@ checked, and every claim of :data:`drumflow.campaign.verdicts.CLAIMS` judged.
 """
 
 import csv
-import json
 import math
 import os
 from collections.abc import Mapping, Sequence
@@ -50,6 +50,7 @@ from drumflow.campaign.shapes import compare_forms, measure_case
 from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS, Settings, judge_claims
 from drumflow_base.io import atomic_open, write_json
 from drumflow_base.profile_table import read_profile_table
+from drumflow_base.run_record import RunRecordError, read_diagnostics
 from drumflow_base.stats import json_safe
 from model import fit_profile_file
 from model.errors import ModelError
@@ -152,33 +153,40 @@ def write_case_table(path: str | Path, cases: Sequence[Mapping]) -> None:
                                  ";".join(case[c]) if isinstance(case[c], list | tuple) else case[c]) for c in columns})
 
 
-def assemble_case_table(cases: Sequence[Mapping], *, profiles: Sequence[str], benchmarks: Sequence[str],
-                        diagnostics: Sequence[str], variants: Sequence[str], outdir: str | Path) -> list[dict]:
+def assemble_case_table(cases: Sequence[Mapping], *, profiles: Sequence[str], diagnostics: Sequence[str],
+                        variants: Sequence[str], outdir: str | Path) -> list[dict]:
     """The workflow's case table: each case's row with its profile, variants, CPU seconds and measured regime.
 
     Parameters
     ----------
     cases : sequence of mapping
         The case rows the workflow knows (case, omega, H, restitution, series, family, average_fraction).
-    profiles, benchmarks, diagnostics : sequence of path-like
-        In the same order: each case's profile CSV, its LIGGGHTS run's Snakemake
-        benchmark TSV (the CPU seconds of its last attempt) and its diagnostics.json
-        (the measured flow regime).
+    profiles, diagnostics : sequence of path-like
+        In the same order: each case's profile CSV and its LIGGGHTS run's
+        ``diagnostics.json``, read by :func:`drumflow_base.run_record.read_diagnostics`:
+        ``cpu_s`` is the runner's ``cpu_time_s`` (every rank's CPU seconds;
+        empty where the run has none), and the measured flow regime.
     variants : sequence of path-like
         Every analysis variant's profile CSV, ``.../<case>/<variant>/profiles.csv``.
     outdir : path-like
         Where the table is written: the paths in it are relative to it.
+
+    Raises
+    ------
+    CampaignError
+        If a ``diagnostics.json`` is missing or malformed, naming it and the field.
     """
     rows = []
-    for case, profile, bench, diag in zip(cases, profiles, benchmarks, diagnostics, strict=True):
-        with open(bench, newline="") as handle:
-            cpu = float(list(csv.DictReader(handle, delimiter="\t"))[-1]["cpu_time"])
-        run_diagnostics = json.loads(Path(diag).read_text())
+    for case, profile, diag in zip(cases, profiles, diagnostics, strict=True):
+        try:
+            run = read_diagnostics(diag)
+        except RunRecordError as exc:
+            raise CampaignError(str(exc)) from None
         own = [os.path.relpath(v, outdir) for v in variants if Path(v).parent.parent.name == case["case"]]
-        row = {**case, "profiles": os.path.relpath(profile, outdir), "cpu_s": cpu, "variants": own or None,
-               "flow_regime": run_diagnostics.get("flow_regime")}
+        row = {**case, "profiles": os.path.relpath(profile, outdir), "cpu_s": run.cpu_time_s, "variants": own or None,
+               "flow_regime": run.flow_regime}
         if row.get("average_fraction") is not None:
-            row["average_fraction"] = averaged_fraction(row["average_fraction"], run_diagnostics.get("average_stop"))
+            row["average_fraction"] = averaged_fraction(row["average_fraction"], run.average_stop)
         rows.append(row)
     return rows
 

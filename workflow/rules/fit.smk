@@ -29,7 +29,6 @@ rule judge_campaign:
         # With its stress where the run dumped contacts, so that creep_needs_nonlocal is judged.
         profiles=[judged_profile(case) for case in sorted(CASES)],
         sidecars=[judged_profile(case, "sidecar") for case in sorted(CASES)],
-        runs=expand(rules.run_liggghts.benchmark, case=sorted(CASES)),
         diagnostics=expand(rules.run_liggghts.output.diagnostics, case=sorted(CASES)),
         variants=expand(
             rules.coarse_grain_variant.output.profiles,

@@ -8,8 +8,8 @@ from drumflow.campaign.verdicts import Settings
 
 sys.stderr = open(snakemake.log[0], "w")  # noqa: SIM115 - the log lives as long as the job
 i, out = snakemake.input, os.path.dirname(snakemake.output.cases)
-rows = assemble_case_table(snakemake.params.cases, profiles=i.profiles, benchmarks=i.runs, diagnostics=i.diagnostics,
-                           variants=i.variants, outdir=out)
+rows = assemble_case_table(snakemake.params.cases, profiles=i.profiles, diagnostics=i.diagnostics, variants=i.variants,
+                           outdir=out)
 write_case_table(snakemake.output.cases, rows)
 result = judge_campaign_file(snakemake.output.cases, out, wall_margin=snakemake.params.wall_margin,
                              settings=Settings.from_config(snakemake.params.verdicts))

@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from drumflow.__main__ import main
+from drumflow.campaign.errors import CampaignError
 from drumflow.campaign.judge import CASE_COLUMNS, assemble_case_table, read_case_table, scene_family, write_case_table
 from drumflow.campaign.synthetic import Truth, write_synthetic_campaign
 from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS
@@ -138,30 +139,42 @@ def test_a_measured_flow_regime_decides_the_rolling_precondition(table, tmp_path
 
 
 def test_the_workflow_case_table_reads_cpu_regime_and_variants(tmp_path):
-    bench = tmp_path / "b.tsv"
-    bench.write_text("s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
-                     "10\t0:00:10\t1\t1\t1\t1\t0\t0\t100\t12.5\n")
+    # The cost is the runner's cpu_time_s: 1,414 grains on 2 ranks, 812.5 CPU seconds (Snakemake's sampled
+    # benchmark of the same job, which the case table no longer reads, would say less).
     diag = tmp_path / "d.json"
-    diag.write_text('{"flow_regime": "rolling"}')
+    diag.write_text('{"flow_regime": "rolling", "cpu_time_s": 812.5, "nprocs": 2}')
     variant = tmp_path / "v" / "c1" / "gaussian_kernel" / "profiles.csv"
     rows = assemble_case_table([{"case": "c1", "omega": 0.02, "H": 20.0}], profiles=[str(tmp_path / "p.csv")],
-                               benchmarks=[str(bench)], diagnostics=[str(diag)],
+                               diagnostics=[str(diag)],
                                variants=[str(variant), str(tmp_path / "v" / "c2" / "mean" / "profiles.csv")],
                                outdir=tmp_path)
-    assert rows == [{"case": "c1", "omega": 0.02, "H": 20.0, "profiles": "p.csv", "cpu_s": 12.5,
+    assert rows == [{"case": "c1", "omega": 0.02, "H": 20.0, "profiles": "p.csv", "cpu_s": 812.5,
                      "variants": ["v/c1/gaussian_kernel/profiles.csv"], "flow_regime": "rolling"}]
 
 
+def test_a_run_without_cpu_seconds_has_no_cost_and_a_bad_diagnostics_file_is_one_error(tmp_path):
+    diag = tmp_path / "d.json"
+    diag.write_text('{"cpu_time_s": null}')  # compute_diagnostics writes null where nothing was measured
+    [row] = assemble_case_table([{"case": "c1", "omega": 0.02, "H": 20.0}], profiles=["p.csv"], diagnostics=[diag],
+                                variants=[], outdir=tmp_path)
+    assert row["cpu_s"] is None
+    diag.write_text('{"cpu_time_s": "812.5"}')
+    with pytest.raises(CampaignError, match=r"d.json: cpu_time_s is '812.5'; expected a number$"):
+        assemble_case_table([{"case": "c1", "omega": 0.02, "H": 20.0}], profiles=["p.csv"], diagnostics=[diag],
+                            variants=[], outdir=tmp_path)
+    with pytest.raises(CampaignError, match=r"missing.json: not found"):
+        assemble_case_table([{"case": "c1", "omega": 0.02, "H": 20.0}], profiles=["p.csv"],
+                            diagnostics=[tmp_path / "missing.json"], variants=[], outdir=tmp_path)
+
+
 def test_a_run_stopped_at_its_errors_prices_the_averaging_it_did(tmp_path):
-    bench = tmp_path / "b.tsv"
-    bench.write_text("s\tcpu_time\n10\t100.0\n")
     stopped = tmp_path / "d.json"
     # planned: 4 s of averaging after 4 s of fill and transient, f = 1/2; it averaged 1 s of the 4.
     stopped.write_text(json.dumps({"average_stop": {"average_time": 1.0, "average_time_max": 4.0, "stopped": True}}))
     plain = tmp_path / "e.json"
     plain.write_text("{}")
     cases = [{"case": c, "omega": 0.02, "H": 20.0, "average_fraction": 0.5} for c in ("c1", "c2")]
-    rows = assemble_case_table(cases, profiles=["p1.csv", "p2.csv"], benchmarks=[str(bench)] * 2,
-                               diagnostics=[str(stopped), str(plain)], variants=[], outdir=tmp_path)
+    rows = assemble_case_table(cases, profiles=["p1.csv", "p2.csv"], diagnostics=[str(stopped), str(plain)],
+                               variants=[], outdir=tmp_path)
     assert rows[0]["average_fraction"] == pytest.approx(1.0 / 5.0)  # 1 s of the 5 s it ran
     assert rows[1]["average_fraction"] == 0.5
