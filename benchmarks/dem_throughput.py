@@ -23,26 +23,55 @@ import statistics
 import subprocess
 import sys
 import tempfile
+from dataclasses import dataclass
 from pathlib import Path
 
 from dem_cases.deck import render_deck
-from dem_cases.logs import parse_log
+from dem_cases.logs import TIMING_PARTS, Loop, parse_log
 from dem_cases.physics import NEIGHBOR_SKIN
 from dem_cases.runner import liggghts_command, read_run_folder, restart_files
 from dem_cases.spec import load_scene
 
 HERE = Path(__file__).resolve().parent
 
-# (label, processes, skin in d, extra neigh_modify arguments)
+
+
+@dataclass(frozen=True)
+class Variant:
+    """One way of running the deck: MPI ranks, skin, and extra LIGGGHTS settings.
+
+    ``neigh`` is appended to ``neigh_modify delay 0`` (``{binsize}`` becomes
+    one skin plus one diameter, in m); ``atom_modify`` follows
+    ``read_restart``; ``dumps`` keeps the deck's dump and restart lines.
+    """
+
+    label: str
+    nprocs: int = 1
+    skin: float = NEIGHBOR_SKIN
+    neigh: str = ""
+    atom_modify: str = ""
+    dumps: bool = False
+
+
 VARIANTS = [
-    ("deck", 1, NEIGHBOR_SKIN, ""),
-    ("deck", 2, NEIGHBOR_SKIN, ""),
-    ("skin 0.1 d", 1, 0.1, ""),
-    ("skin 0.5 d", 1, 0.5, ""),
-    ("skin 1.0 d", 1, 1.0, ""),
-    ("bins of one skin+d", 1, NEIGHBOR_SKIN, " binsize {binsize}"),
-    ("check every 5 steps", 1, NEIGHBOR_SKIN, " every 5 check yes"),
+    Variant("deck"),
+    Variant("deck", nprocs=2),
+    Variant("skin 0.1 d", skin=0.1),
+    Variant("skin 0.4 d", skin=0.4),
+    Variant("skin 0.5 d", skin=0.5),
+    Variant("skin 0.75 d", skin=0.75),
+    Variant("skin 1.0 d", skin=1.0),
+    Variant("bins of one skin+d", neigh=" binsize {binsize}"),
+    Variant("check every 5 steps", neigh=" every 5 check yes"),
+    Variant("sort every 100 steps", atom_modify="atom_modify sort 100 0.0"),
+    Variant("no atom sort", atom_modify="atom_modify sort 0 0.0"),
+    Variant("sort every 20 steps", atom_modify="atom_modify sort 20 0.0"),
+    Variant("skin 0.5 d, sort every 100 steps", skin=0.5, atom_modify="atom_modify sort 100 0.0"),
+    Variant("skin 0.5 d, sort every 20 steps", skin=0.5, atom_modify="atom_modify sort 20 0.0"),
+    Variant("skin 0.75 d, sort every 100 steps", skin=0.75, atom_modify="atom_modify sort 100 0.0"),
+    Variant("with dumps and restarts", dumps=True),
 ]
+"""Every variant; ``--variants`` picks some by label (``deck`` is always timed)."""
 
 
 def fill_once(scene_path: Path, workdir: Path) -> tuple[Path, dict]:
@@ -73,23 +102,47 @@ def from_run(rundir: Path, workdir: Path) -> tuple[Path, dict]:
     return workdir, derived
 
 
-def time_variant(workdir: Path, derived: dict, nprocs: int, skin: float, neigh: str, steps: int) -> float:
-    """Particle-steps per second of `steps` rotating steps from the fill restart."""
+def time_variant(workdir: Path, derived: dict, variant: Variant, steps: int) -> Loop:
+    """The LIGGGHTS loop of `steps` rotating steps of `variant` from the start restart.
+
+    Returns the parsed loop: its wall seconds, its timing breakdown
+    (Pair, Neigh, Comm, Outpt, Other) and its neighbour-list builds.
+    """
     d = derived["grain_diameter_si"]
     rotate = (workdir / "rotate.turning").read_text()
-    run_lines = [line for line in rotate.splitlines()
-                 if not line.startswith(("dump", "restart", "run"))] + [f"run {steps}"]
+    dropped = ("run",) if variant.dumps else ("dump", "restart", "run")
+    run_lines = [line for line in rotate.splitlines() if not line.startswith(dropped)] + [f"run {steps}"]
     (workdir / "rotate.lmp").write_text("\n".join(run_lines) + "\n")
     resume = (workdir / "in.resume.orig").read_text()
-    neighbor = f"neighbor {skin * d!r} bin\nneigh_modify delay 0{neigh.format(binsize=(skin + 1.0) * d)}"
+    neigh = variant.neigh.format(binsize=(variant.skin + 1.0) * d)
+    neighbor = f"neighbor {variant.skin * d!r} bin\nneigh_modify delay 0{neigh}"
     resume = re.sub(r"^neighbor .*\nneigh_modify .*$", neighbor, resume, flags=re.M)
+    if variant.atom_modify:
+        resume = re.sub(r"^(read_restart .*)$", rf"\1\n{variant.atom_modify}", resume, flags=re.M)
     (workdir / "in.resume").write_text(resume)
+    for folder in ("dumps", "restart"):
+        for path in (workdir / folder).glob("drum.*"):
+            if folder == "dumps" or path.name != f"drum.{derived['steps']['fill']}.restart":
+                path.unlink()
     restart = f"restart/drum.{derived['steps']['fill']}.restart"
-    command = [*liggghts_command(nprocs), "-in", "in.resume", "-var", "restart_file", restart,
+    command = [*liggghts_command(variant.nprocs), "-in", "in.resume", "-var", "restart_file", restart,
                "-log", "bench.log", "-echo", "none"]
     subprocess.run(command, cwd=workdir, check=True, stdout=subprocess.DEVNULL)
-    loop = parse_log(workdir / "bench.log").loops[-1]
-    return loop.atoms * loop.steps / loop.seconds
+    return parse_log(workdir / "bench.log").loops[-1]
+
+
+def pick_variants(labels: str | None, only_deck: bool) -> list[Variant]:
+    """The variants to time: the deck's own (``only_deck``), those named in `labels`, or all."""
+    if only_deck:
+        return [v for v in VARIANTS if v.label == "deck"]
+    if labels is None:
+        return list(VARIANTS)
+    wanted = [label.strip() for label in labels.split(",")]
+    unknown = sorted(set(wanted) - {v.label for v in VARIANTS})
+    if unknown:
+        known = ", ".join(sorted({v.label for v in VARIANTS}))
+        raise SystemExit(f"dem_throughput.py: --variants: unknown {', '.join(unknown)} (known: {known})")
+    return [v for v in VARIANTS if v.label == "deck" and v.nprocs == 1 or v.label in wanted]
 
 
 def main(argv=None) -> int:
@@ -101,8 +154,11 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--only-deck", action="store_true",
                         help="time only the deck's own settings on 1 and 2 processes (for big drums)")
+    parser.add_argument("--variants", metavar="LABELS",
+                        help="comma-separated labels of the variants to time (the deck on one rank always)")
     parser.add_argument("-o", "--output", type=Path, default=HERE / "results/dem_throughput.csv")
     args = parser.parse_args(argv)
+    variants = pick_variants(args.variants, args.only_deck)
 
     with tempfile.TemporaryDirectory(prefix="drumflow-bench-") as tmp:
         if args.from_run is not None:
@@ -113,16 +169,22 @@ def main(argv=None) -> int:
             render_deck(load_scene(args.scene), Path(tmp) / "pristine")
             (workdir / "rotate.turning").write_text((Path(tmp) / "pristine" / "rotate.lmp").read_text())
             (workdir / "in.resume.orig").write_text((Path(tmp) / "pristine" / "in.resume").read_text())
-        time_variant(workdir, derived, 1, NEIGHBOR_SKIN, "", args.steps // 4)  # warm the caches
-        variants = [v for v in VARIANTS if v[0] == "deck"] if args.only_deck else VARIANTS
+        time_variant(workdir, derived, VARIANTS[0], args.steps // 4)  # warm the caches
         rows = []
         for repeat in range(args.repeats):
-            for label, nprocs, skin, neigh in variants:
-                rate = time_variant(workdir, derived, nprocs, skin, neigh, args.steps)
-                rows.append({"variant": label, "nprocs": nprocs, "skin_d": skin, "repeat": repeat,
-                             "atoms": derived["particle_count"], "steps": args.steps,
-                             "particle_steps_per_second": round(rate)})
-                print(f"repeat {repeat}: {label:22s} np={nprocs}  {rate / 1e6:6.2f} M particle-steps/s",
+            for variant in variants:
+                loop = time_variant(workdir, derived, variant, args.steps)
+                rate = loop.atoms * loop.steps / loop.seconds
+                rows.append({"variant": variant.label, "nprocs": variant.nprocs, "skin_d": variant.skin,
+                             "repeat": repeat, "atoms": loop.atoms, "steps": loop.steps,
+                             "particle_steps_per_second": round(rate),
+                             "neighbor_builds": loop.neighbor_builds,
+                             **{f"{part.lower()}_share": round(loop.timing[part] / loop.seconds, 4)
+                                for part in TIMING_PARTS if part in loop.timing}})
+                shares = " ".join(f"{part} {100 * loop.timing[part] / loop.seconds:4.1f}%"
+                                  for part in TIMING_PARTS if part in loop.timing)
+                print(f"repeat {repeat}: {variant.label:24s} np={variant.nprocs}  {rate / 1e6:6.2f} M particle-steps/s"
+                      f"  builds every {loop.steps / max(loop.neighbor_builds or 0, 1):5.1f} steps  {shares}",
                       file=sys.stderr)
 
     args.output.parent.mkdir(parents=True, exist_ok=True)
@@ -140,9 +202,9 @@ def main(argv=None) -> int:
     print(f"\n{source}: {derived['particle_count']} grains, {args.steps} rotating steps,"
           f" {args.repeats} repeats; medians")
     print(f"{'variant':24s} {'np':>3s} {'M p-steps/s':>12s} {'vs deck np=1':>13s}")
-    for label, nprocs, _, _ in variants:
-        value = median(label, nprocs)
-        print(f"{label:24s} {nprocs:3d} {value / 1e6:12.2f} {value / base:13.2f}")
+    for variant in variants:
+        value = median(variant.label, variant.nprocs)
+        print(f"{variant.label:24s} {variant.nprocs:3d} {value / 1e6:12.2f} {value / base:13.2f}")
     print(f"\nwritten {args.output}")
     return 0
 

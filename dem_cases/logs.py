@@ -9,9 +9,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 _LOOP = re.compile(
-    r"^Loop time of (?P<seconds>\S+) on (?P<procs>\d+) procs for (?P<steps>\d+) steps"
+    r"^Loop time of (?P<seconds>[-+0-9.eE]+) on (?P<procs>\d+) procs for (?P<steps>\d+) steps"
     r" with (?P<atoms>\d+) atoms"
 )
+_SHARE = re.compile(r"^(?P<part>Pair|Neigh|Comm|Outpt|Modify|Other)\s+time \(%\) = (?P<seconds>[-+0-9.eE]+) \(")
+_BUILDS = re.compile(r"^Neighbor list builds = (?P<builds>\d+)")
+
+TIMING_PARTS = ("Pair", "Neigh", "Comm", "Outpt", "Modify", "Other")
+"""The parts of LIGGGHTS' timing breakdown after each ``run``, in the order it prints them."""
 
 
 @dataclass
@@ -34,6 +39,10 @@ class Loop:
     procs: int
     steps: int
     atoms: int
+    timing: dict[str, float] = field(default_factory=dict)
+    """Seconds spent in each part of :data:`TIMING_PARTS` that LIGGGHTS printed for this run."""
+    neighbor_builds: int | None = None
+    """How many times this run rebuilt its neighbour lists."""
 
 
 @dataclass
@@ -64,6 +73,12 @@ class LogParser:
             return None
         if text.startswith("Step"):
             self._in_thermo = True
+            return None
+        if self.loops and (share := _SHARE.match(text)):
+            self.loops[-1].timing[share["part"]] = float(share["seconds"])
+            return None
+        if self.loops and (builds := _BUILDS.match(text)):
+            self.loops[-1].neighbor_builds = int(builds["builds"])
             return None
         match = _LOOP.match(text)
         if match:
