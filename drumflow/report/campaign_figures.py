@@ -235,14 +235,18 @@ def _preconditions(case: dict) -> str:
 
 
 def cost_table_html(table: pd.DataFrame, output) -> None:
-    """CPU and wall seconds per rule (totals) and per job, from the benchmark files."""
+    """CPU and wall seconds per rule (totals) and per job (:func:`drumflow.campaign.cost_table`)."""
     totals = table.groupby("rule", sort=False)[["cpu_s", "wall_s"]].sum().reset_index()
     total_rows = [[html.escape(r.rule), f"{r.cpu_s:.1f}", f"{r.wall_s:.1f}"] for r in totals.itertuples()]
     total_rows.append(["<b>all</b>", f"<b>{totals.cpu_s.sum():.1f}</b>", f"<b>{totals.wall_s.sum():.1f}</b>"])
     body = html_table(total_rows, ["rule", "CPU s", "wall s"], caption="Cost per rule, summed over cases")
-    job_rows = [[html.escape(r.rule), html.escape(r.case), f"{r.cpu_s:.1f}", f"{r.wall_s:.1f}", format_number(r.max_rss_mb, 4)]
-                for r in table.itertuples()]
-    body += "<br>" + html_table(job_rows, ["rule", "case", "CPU s", "wall s", "max RSS (MB)"], caption="Cost per job")
-    body += ("<p>From Snakemake's benchmark files: CPU time of the job and its child processes (LIGGGHTS' MPI ranks "
-             "included), and wall time. A resumed LIGGGHTS run counts only its last attempt.</p>")
+    job_rows = [[html.escape(r.rule), html.escape(r.case), f"{r.cpu_s:.1f}", f"{r.snakemake_cpu_s:.1f}", f"{r.wall_s:.1f}",
+                 format_number(r.max_rss_mb, 4)] for r in table.itertuples()]
+    body += "<br>" + html_table(job_rows, ["rule", "case", "CPU s", "Snakemake's CPU s", "wall s", "max RSS (MB)"],
+                                caption="Cost per job")
+    body += ("<p>The LIGGGHTS runs' CPU seconds are the runner's (<code>cpu_time_s</code> in diagnostics.json: "
+             "every MPI rank, counted by the kernel when the processes end); every other job's, and all wall times "
+             "and memory, come from Snakemake's benchmark files, whose CPU time is sampled (every 30 s after the "
+             "first 30) and misses the end of a job: for the runs it stands beside the runner's as a cross-check. "
+             "A resumed LIGGGHTS run counts only its last attempt.</p>")
     write_page(output, "Cost", body)

@@ -106,6 +106,8 @@ rule tabulate_cost:
         fill_drum=expand(rules.fill_drum.benchmark, fill=sorted(FILLS)),
         judge_campaign=rules.judge_campaign.benchmark,
         rank_rivals=rules.rank_rivals.benchmark if CONTACT_CASES else [],
+        # The runs' CPU seconds are the runner's (cpu_time_s); their benchmarks' are the cross-check.
+        diagnostics=expand(rules.run_liggghts.output.diagnostics, case=sorted(CASES)),
     output:
         cost=report(
             "results/tabulate_cost/{campaign}/cost.html",

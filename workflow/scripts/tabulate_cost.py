@@ -1,4 +1,4 @@
-"""Glue: CPU seconds per rule from the benchmark files (drumflow.campaign.cost_table)."""
+"""Glue: CPU seconds per rule from the benchmark files and the runs' diagnostics.json (drumflow.campaign.cost_table)."""
 
 import sys
 
@@ -12,4 +12,5 @@ for rule in ("judge_campaign", "rank_rivals"):  # one job per campaign; rank_riv
     paths = [paths] if isinstance(paths, str) else list(paths)
     if paths:
         files[rule] = {snakemake.wildcards.campaign: paths[0]}
-cost_table_html(cost_table(files), snakemake.output.cost)
+runs = dict(zip(snakemake.params.cases["run_liggghts"], snakemake.input.diagnostics, strict=True))
+cost_table_html(cost_table(files, runs), snakemake.output.cost)

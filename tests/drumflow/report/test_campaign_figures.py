@@ -48,3 +48,19 @@ def test_the_reference_table_sets_the_paper_and_the_experiments_beside_the_fit(c
     page = (tmp_path / "reference.html").read_text()
     for value in ("0.63", "3.62", "27.5", "32.6", "Orpe", "Komatsu"):
         assert value in page
+
+
+
+def test_the_cost_table_sums_the_runners_cpu_seconds_and_shows_snakemakes_beside(tmp_path):
+    import pandas as pd
+
+    table = pd.DataFrame([
+        {"rule": "run_liggghts", "case": "c1", "wall_s": 300.0, "cpu_s": 296.5, "snakemake_cpu_s": 270.0, "max_rss_mb": 250.0},
+        {"rule": "run_liggghts", "case": "c2", "wall_s": 200.0, "cpu_s": 190.25, "snakemake_cpu_s": 180.0, "max_rss_mb": 240.0},
+        {"rule": "fit_profile", "case": "c1", "wall_s": 3.0, "cpu_s": 2.5, "snakemake_cpu_s": 2.5, "max_rss_mb": 90.0},
+    ])
+    campaign_figures.cost_table_html(table, tmp_path / "cost.html")
+    text = (tmp_path / "cost.html").read_text()
+    assert "<td>486.8</td>" in text  # the runs: 296.5 + 190.25 of the runner's, not Snakemake's 450
+    assert "<b>489.2</b>" in text  # every job: 486.75 + 2.5
+    assert "Snakemake" in text and "<td>270.0</td>" in text and "cpu_time_s" in text
