@@ -18,6 +18,7 @@ import pandas as pd
 
 from drumflow.report._figures import PAPER_STYLE, new_figure, paper_profile, read_json, save_figure, shade_regimes
 from drumflow.report.html import format_number, format_pm, html_table, write_page
+from drumflow_base.run_record import read_diagnostics, read_scene
 from model import velocity_profile
 
 __all__ = ["diagnostics_table", "plot_diagnostics", "plot_fields", "plot_velocity_profile"]
@@ -106,13 +107,13 @@ def plot_diagnostics(diagnostics_json, sidecar_json, scene_json, output, *, case
     orange: the steady window that the profiles were averaged over (MSER on
     the dumps). Time is counted from the first turning step.
     """
-    diag = read_json(diagnostics_json)
+    diag = read_diagnostics(diagnostics_json, require=("series", "steady_window", "theta_deg")).data
     side = read_json(sidecar_json)
-    derived = read_json(scene_json)["derived"]
+    scene = read_scene(scene_json, require=("steps", "timestep_si", "time_unit_si"))
     series = diag["series"]
     t = np.asarray(series["time"], float)
-    to_time = derived["timestep_si"] / derived["time_unit_si"]
-    fill = derived["steps"]["fill"]
+    to_time = scene.timestep_si / scene.time_unit_si
+    fill = scene.steps.fill
     window = [(side["step_start"] - fill) * to_time, (side["step_end"] - fill) * to_time]
     fig, axes = new_figure(3, 1, figsize=(9, 7), sharex=True)
     keys = (("kinetic_energy", "kinetic energy\n($m g d$ per grain)"), ("theta_deg", r"$\theta$ (deg)"),
@@ -132,7 +133,7 @@ def plot_diagnostics(diagnostics_json, sidecar_json, scene_json, output, *, case
 
 def diagnostics_table(diagnostics_json, sidecar_json, fit_json, output, *, case: str = "") -> None:
     """One HTML table of a case's checks: fill, wall slip, steady windows, time-step fractions and fit status."""
-    diag = read_json(diagnostics_json)
+    diag = read_diagnostics(diagnostics_json).data
     side = read_json(sidecar_json)
     fit = read_json(fit_json)
     window = diag["steady_window"]
