@@ -69,6 +69,7 @@ VARIANTS = [
     Variant("skin 0.5 d, sort every 100 steps", skin=0.5, atom_modify="atom_modify sort 100 0.0"),
     Variant("skin 0.5 d, sort every 20 steps", skin=0.5, atom_modify="atom_modify sort 20 0.0"),
     Variant("skin 0.75 d, sort every 100 steps", skin=0.75, atom_modify="atom_modify sort 100 0.0"),
+    Variant("skin 0.5 d, bins of one skin+d", skin=0.5, neigh=" binsize {binsize}"),
     Variant("with dumps and restarts", dumps=True),
 ]
 """Every variant; ``--variants`` picks some by label (``deck`` is always timed)."""

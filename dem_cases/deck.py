@@ -45,7 +45,7 @@ from pathlib import Path
 
 import drumflow_base
 from dem_cases import physics
-from dem_cases.physics import NEIGHBOR_SKIN
+from dem_cases.physics import END_WALL_CLEARANCE
 from dem_cases.errors import RenderError
 from dem_cases.schedule import Schedule, plan_schedule
 from dem_cases.spec import Scene
@@ -314,8 +314,8 @@ def _header(geometry: _Geometry, processors: str) -> list[str]:
     ]
 
 
-def _neighbor(geometry: _Geometry) -> list[str]:
-    return [f"neighbor {_fmt(NEIGHBOR_SKIN * geometry.d)} bin", "neigh_modify delay 0"]
+def _neighbor(scene: Scene, geometry: _Geometry) -> list[str]:
+    return [f"neighbor {_fmt(scene.numerics.skin * geometry.d)} bin", "neigh_modify delay 0"]
 
 
 def _processors(scene: Scene) -> str:
@@ -331,7 +331,7 @@ def _fresh_deck(scene: Scene, schedule: Schedule, geometry: _Geometry) -> str:
     fill = schedule.insertion
     d = geometry.d
     seeds = liggghts_seeds(scene.seed)
-    margin = 0.0 if geometry.periodic else NEIGHBOR_SKIN * d / 2.0
+    margin = 0.0 if geometry.periodic else END_WALL_CLEARANCE * d
     z_lo, z_hi = margin, geometry.thickness - margin
     radius = geometry.radius - d
     floor = fill.region_floor * d
@@ -342,7 +342,7 @@ def _fresh_deck(scene: Scene, schedule: Schedule, geometry: _Geometry) -> str:
         *_header(geometry, _processors(scene)),
         f"region domain block {box} units box",
         "create_box 3 domain",
-        *_neighbor(geometry),
+        *_neighbor(scene, geometry),
         "include physics.lmp",
         "",
         "# Phase 1: fill the drum at rest, in batches, and let the bed settle",
@@ -377,7 +377,7 @@ def _continue_from_own_restart(scene: Scene, schedule: Schedule, geometry: _Geom
         "clear",
         *_header(geometry, _processors(scene)),
         f"read_restart restart/drum.{schedule.fill}.restart",
-        *_neighbor(geometry),
+        *_neighbor(scene, geometry),
         "include physics.lmp",
         "",
     ]
@@ -418,7 +418,7 @@ def _resume_deck(scene: Scene, geometry: _Geometry) -> str:
         "# drumflow: continue a killed run from ${restart_file} (generated)",
         *_header(geometry, _processors(scene)),
         "read_restart ${restart_file}",
-        *_neighbor(geometry),
+        *_neighbor(scene, geometry),
         "include physics.lmp",
         "include rotate.lmp",
         "",

@@ -12,8 +12,8 @@ This module runs that fill once and lets each case start from its restart:
     grains, the friction, the time-step fraction and the packing that sizes
     the fill, ``phases.fill``, the seed, the fill's step count (rounded up
     to whole dump intervals, so the dump interval counts only through it),
-    the characteristic velocity of a Hooke contact, and the LIGGGHTS and
-    drumflow versions. Not the rotation rate, the transient, the averaging,
+    the characteristic velocity of a Hooke contact, the neighbour skin when
+    the scene sets one, and the LIGGGHTS and drumflow versions. Not the rotation rate, the transient, the averaging,
     the dump interval or ``output``. The deck text is no key: ``physics.lmp``
     divides by the wall speed for its wall-slip diagnostic. Rendering writes
     the key into ``scene.json`` (``derived["fill_key"]``).
@@ -123,6 +123,10 @@ def fill_key(scene: Scene, schedule: Schedule | None = None) -> str:
     if scene.grains.contact_model == "hooke":
         # Hooke's stiffness is Hertz's at the impact speed, which the wall speed can set.
         fields["characteristic_velocity_si"] = scene.impact_speed_si
+    if scene.numerics.neighbor_skin is not None:
+        # The skin changes when lists are rebuilt, so the fill's round-off: a fill
+        # at another skin is another realisation. Absent, the keys stay as they were.
+        fields["neighbor_skin"] = scene.numerics.neighbor_skin
     text = json.dumps(fields, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 

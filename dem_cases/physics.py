@@ -22,7 +22,17 @@ HERTZ_BOUND = 0.1
 """Largest time step allowed, as a fraction of the Hertz contact time at the impact speed."""
 
 NEIGHBOR_SKIN = 0.25
-"""Neighbour-list skin (d); see ``benchmarks/dem_throughput.py`` for how it was chosen."""
+"""Default neighbour-list skin (d); a scene sets its own with ``numerics.neighbor_skin``.
+
+A list is rebuilt whenever a grain has moved half the skin, so the best skin
+grows with the fastest grains' speed per step: 0.25 d suits the default
+drum, whose flowing bed rebuilds every 29 steps, while the paper's drum
+(H = 75 d) rebuilds every 5 steps at 0.25 d and runs 1.8 times as fast at
+0.5 d (``benchmarks/dem_throughput.py``, ``docs/benchmarks.md``).
+"""
+
+END_WALL_CLEARANCE = 0.125
+"""Gap (d) the fill keeps clear of each end wall (half the default skin, whatever the scene's skin)."""
 
 PACKING_BETWEEN_WALLS = 0.517
 """Volume fraction of a settled monodisperse bed between end walls about 2.3 d apart.

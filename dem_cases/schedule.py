@@ -15,7 +15,7 @@ import math
 from dataclasses import asdict, dataclass
 
 from dem_cases import physics
-from dem_cases.physics import NEIGHBOR_SKIN
+from dem_cases.physics import END_WALL_CLEARANCE
 from dem_cases.errors import SceneError
 from dem_cases.spec import Scene
 
@@ -115,7 +115,7 @@ def plan_fill(scene: Scene, timestep_si: float) -> Fill:
     floor = min(physics.surface_height(drum.fill_fraction) * drum.radius + 1.0, radius - 1.5)
     half_angle = math.acos(max(-1.0, floor / radius))
     area = radius**2 * (2.0 * half_angle - math.sin(2.0 * half_angle)) / 2.0
-    depth = drum.thickness - (0.0 if drum.end_walls == "periodic" else NEIGHBOR_SKIN)
+    depth = drum.thickness - (0.0 if drum.end_walls == "periodic" else 2.0 * END_WALL_CLEARANCE)
     capacity = max(1, int(INSERTION_PACKING * area * depth / (math.pi / 6.0)))
     batches = math.ceil(count / capacity)
     fall_time = math.sqrt(2.0 * 2.0 * drum.radius)  # across the diameter, from rest

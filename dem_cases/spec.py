@@ -125,6 +125,18 @@ class Numerics(_Strict):
         description="volume fraction of the settled bed, used to size the fill;"
         " default: calibrated for end walls about 2.3 d apart",
     )
+    neighbor_skin: float | None = Field(
+        default=None,
+        gt=0,
+        le=2.0,
+        description="neighbour-list skin (d); default dem_cases.physics.NEIGHBOR_SKIN (0.25);"
+        " a big drum whose surface grains are fast rebuilds less often with a larger one",
+    )
+
+    @property
+    def skin(self) -> float:
+        """The neighbour-list skin (d): `neighbor_skin`, or the default."""
+        return physics.NEIGHBOR_SKIN if self.neighbor_skin is None else self.neighbor_skin
 
 
 ERROR_TARGETS = ("gamma0", "lam", "theta", "decay_length")
@@ -300,7 +312,7 @@ class Scene(_Strict):
         # stops at step 0 when that region is narrower than a grain (measured:
         # W = 1.1 d and H = 1.5 d stop, W = 1.25 d and H = 2 d run; docs/stability.md).
         drum = self.drum
-        least = 1.0 + (0.0 if drum.end_walls == "periodic" else physics.NEIGHBOR_SKIN)
+        least = 1.0 + (0.0 if drum.end_walls == "periodic" else 2.0 * physics.END_WALL_CLEARANCE)
         if drum.thickness < least:
             region = drum.thickness - least + 1.0
             msg = (

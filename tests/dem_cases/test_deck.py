@@ -264,3 +264,24 @@ def test_contacts_on_dumps_the_contact_lists_over_the_averaging_phase(smoke_data
     fresh = (tmp_path / "in.drum").read_text()
     assert fresh.index("write_restart") < fresh.index("\nclear\n") < fresh.index("\nread_restart ") < fresh.index(
         "include rotate.lmp")
+
+
+def test_a_scene_sets_its_own_neighbour_skin(tmp_path):
+    from dem_cases.deck import render_deck
+    from dem_cases.fills import fill_key
+    from dem_cases.spec import SCENES_DIR, load_scene
+
+    scene = load_scene(SCENES_DIR / "default.yaml")
+    wider = scene.model_copy(update={"numerics": scene.numerics.model_copy(update={"neighbor_skin": 0.5})})
+    render_deck(scene, tmp_path / "default")
+    render_deck(wider, tmp_path / "wider")
+    d = scene.grains.diameter_m
+    for name in ("in.drum", "in.resume"):
+        assert f"neighbor {0.25 * d:.6g} bin" in (tmp_path / "default" / name).read_text()
+        assert f"neighbor {0.5 * d:.6g} bin" in (tmp_path / "wider" / name).read_text()
+    # The skin moves no wall and no fill region, only when the lists are rebuilt.
+    strip = lambda text: "\n".join(l for l in text.splitlines() if not l.startswith("neighbor "))  # noqa: E731
+    assert strip((tmp_path / "default" / "in.drum").read_text()) == strip((tmp_path / "wider" / "in.drum").read_text())
+    # A scene without the field keeps its fill key; one with it is another fill.
+    assert fill_key(scene) != fill_key(wider)
+    assert scene.numerics.skin == 0.25 and wider.numerics.skin == 0.5
