@@ -138,7 +138,7 @@ def pick_variants(labels: str | None, only_deck: bool) -> list[Variant]:
         return [v for v in VARIANTS if v.label == "deck"]
     if labels is None:
         return list(VARIANTS)
-    wanted = [label.strip() for label in labels.split(",")]
+    wanted = [label.strip() for label in labels.split(";")]
     unknown = sorted(set(wanted) - {v.label for v in VARIANTS})
     if unknown:
         known = ", ".join(sorted({v.label for v in VARIANTS}))
@@ -156,7 +156,7 @@ def main(argv=None) -> int:
     parser.add_argument("--only-deck", action="store_true",
                         help="time only the deck's own settings on 1 and 2 processes (for big drums)")
     parser.add_argument("--variants", metavar="LABELS",
-                        help="comma-separated labels of the variants to time (the deck on one rank always)")
+                        help="labels of the variants to time, separated by ';' (the deck on one rank always)")
     parser.add_argument("-o", "--output", type=Path, default=HERE / "results/dem_throughput.csv")
     args = parser.parse_args(argv)
     variants = pick_variants(args.variants, args.only_deck)

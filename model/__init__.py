@@ -13,6 +13,7 @@ angles in radians. Depth z is 0 at the free surface and negative into the bed.
 
 from model.equations import (
     flow_angle,
+    finite_lambda_thickness,
     flowing_layer_thickness,
     shear_rate,
     velocity_profile,
@@ -51,6 +52,7 @@ __all__ = [
     "ModelError",
     "ParameterError",
     "flow_angle",
+    "finite_lambda_thickness",
     "flowing_layer_thickness",
     "shear_rate",
     "velocity_profile",

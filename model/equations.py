@@ -33,6 +33,7 @@ from model.errors import ParameterError
 __all__ = [
     "creep_decay_length",
     "driving_force",
+    "finite_lambda_thickness",
     "flow_angle",
     "flowing_layer_thickness",
     "shear_rate",
@@ -643,6 +644,59 @@ def flowing_layer_thickness(*, H, omega, gamma0, lam=None, form="asymptotic"):
     while excess(hi) < 0.0:
         hi = min(H, 2.0 * hi)
     return brentq(excess, lo, hi, xtol=1e-300, rtol=4.0 * np.finfo(float).eps, maxiter=400)
+
+
+def finite_lambda_thickness(R_17, lam):
+    r"""R from the flux condition Q = 0 with the Eq. 11 profile, without the lambda << R step.
+
+    The Eq. 11 profile (linear above -R, creeping with decay length lambda/2
+    below it) carries the shear flux gamma0 (R^2 + lambda R + lambda^2/2) / 2
+    in a deep drum (H - R >> lambda). Setting it equal to the flux the
+    rotation carries back, gamma0 R_17^2 / 2 with R_17 Eq. 17's leading
+    order, gives
+
+    .. math::
+
+        R^2 + \lambda R + \lambda^2/2 = R_{17}^2, \qquad
+        R = rac{-\lambda + \sqrt{4 R_{17}^2 - \lambda^2}}{2},
+
+    which tends to R_17 - lambda/2 for R_17 >> lambda.
+
+    Parameters
+    ----------
+    R_17 : float
+        Eq. 17's leading order, H (4 Omega / 3 gamma0)^(1/2), in grain diameters (> 0).
+    lam : float
+        The screening length lambda, in grain diameters (> 0).
+
+    Returns
+    -------
+    float
+        R, in grain diameters.
+
+    Raises
+    ------
+    ParameterError
+        If a parameter is out of range, or R_17 <= lambda / sqrt(2), where the
+        creep alone carries more than the whole flux and no R > 0 satisfies it.
+
+    Examples
+    --------
+    At R_17 = 10 d and lambda = 2 d, R = (-2 + sqrt(396)) / 2:
+
+    >>> round(finite_lambda_thickness(10.0, 2.0), 4)
+    8.9499
+    >>> R = finite_lambda_thickness(10.0, 2.0)
+    >>> round(R * R + 2.0 * R + 2.0, 9)
+    100.0
+    """
+    R_17 = check_scalar("R_17", R_17, gt=0.0, unit="grain diameters")
+    lam = check_scalar("lam", lam, gt=0.0, unit="grain diameters")
+    if not R_17 > lam / math.sqrt(2.0):
+        msg = (f"R_17={R_17!r} <= lambda/sqrt(2) = {lam / math.sqrt(2.0)!r}: the creep alone carries the flux,"
+               " so no flowing layer satisfies R^2 + lambda R + lambda^2/2 = R_17^2")
+        raise ParameterError(msg)
+    return 0.5 * (-lam + math.sqrt(4.0 * R_17 * R_17 - lam * lam))
 
 
 def flow_angle(omega, *, phi_M, p):
