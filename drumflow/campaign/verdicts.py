@@ -39,7 +39,7 @@ from drumflow.campaign.statistics import (
 __all__ = ["CLAIMS", "VERDICT_COLUMNS", "Claim", "Settings", "judge_claims"]
 
 VERDICT_COLUMNS = ("claim_id", "claim", "measured", "uncertainty", "prediction", "tolerance", "criterion",
-                   "verdict", "decide_with", "evidence")
+                   "verdict", "assumptions", "domain", "decide_with", "evidence")
 """The columns of verdicts.csv, in order."""
 
 
@@ -109,6 +109,14 @@ class Settings:
         return replace(cls(), **values)
 
 
+ASSUMPTIONS = {
+    "lambda_small": "lambda << R (Eqs. 9-12)",
+    "H_large": "H >> R (Eq. 17)",
+    "rolling": "a steady rolling flow with a flat surface",
+}
+"""What the derivations of the claims assume, by name."""
+
+
 @dataclass(frozen=True)
 class Claim:
     """One claim of the paper and how it is judged."""
@@ -121,6 +129,8 @@ class Claim:
     tolerance: tuple[str, ...]
     needs: tuple[str, ...]
     judge: Callable = field(repr=False)
+    assumptions: tuple[str, ...] = ()
+    """What the claim's derivation assumes (``ASSUMPTIONS``); a case outside them is left out of the claim."""
 
     @property
     def text(self) -> str:
@@ -171,11 +181,22 @@ def _decide(est: Estimate, prediction: float, tolerance: float, cases: list[dict
     return _cost(cases, factor) + " (errors assumed to fall as one over the square root of the seeds)"
 
 
+def domain_text(cases: list[dict]) -> str:
+    """The domain a verdict was judged in: the range of R/lambda of its cases, e.g. ``R/lambda 3.3-4.3 (5 cases)``."""
+    ratios = sorted(r for r in ((c.get("shapes") or {}).get("R_over_lambda") for c in cases) if r is not None)
+    if not ratios:
+        return "no case"
+    span = f"{ratios[0]:.2g}" if len(ratios) == 1 else f"{ratios[0]:.2g}-{ratios[-1]:.2g}"
+    return f"R/lambda {span} ({len(ratios)} case{'s' if len(ratios) > 1 else ''})"
+
+
 def _row(claim: Claim, settings: Settings, *, verdict: str, evidence: str, measured=None, uncertainty=None,
-         prediction=None, tolerance=None, criterion: str = "", decide_with: str = "", details=None) -> dict:
+         prediction=None, tolerance=None, criterion: str = "", decide_with: str = "", details=None,
+         domain: str = "") -> dict:
     return {
         "claim_id": claim.claim_id, "claim": claim.text, "measured": measured, "uncertainty": uncertainty,
         "prediction": prediction, "tolerance": tolerance, "criterion": criterion, "verdict": verdict,
+        "assumptions": "; ".join(ASSUMPTIONS[a] for a in claim.assumptions), "domain": domain,
         "decide_with": decide_with, "evidence": evidence, "details": details or {},
     }
 
