@@ -36,6 +36,8 @@ __all__ = [
     "birge_variance",
     "chi2_pvalue",
     "json_safe",
+    "power_factor",
+    "random_effects_mean",
     "verdict_from_bounds",
     "weighted_line",
     "weighted_polynomial",
@@ -286,3 +288,110 @@ def json_safe(value, *, nan_to_none: bool = True):
     if nan_to_none and isinstance(value, float) and not math.isfinite(value):
         return None
     return value
+
+
+def random_effects_mean(values, errors, *, min_cases: int = 3, between_ratio: float | None = None):
+    """Pool per-case estimates as random effects: a mean, its error, and the between-case standard deviation.
+
+    Cases of a campaign are realisations (seeds) and conditions that each
+    add their own offset to a quantity the model predicts constant, so the
+    estimates scatter by their own errors plus a between-case standard
+    deviation tau. With `min_cases` cases or more, tau^2 is the
+    DerSimonian-Laird moment estimate, max(0, (Q - (k - 1)) / (S1 - S2 / S1)),
+    Q the chi^2 about the inverse-variance mean, S1 and S2 the sums of the
+    weights and of their squares; the pooled mean weighs each case by
+    1 / (err^2 + tau^2). With fewer cases tau cannot be estimated from them:
+    `between_ratio`, the scatter between seeds measured elsewhere as a
+    multiple of the claimed error, then widens every case's error (tau^2 =
+    (ratio^2 - 1) err^2 per case), and without it tau = 0.
+
+    Parameters
+    ----------
+    values, errors : sequence of float
+        One estimate per case and its standard error (> 0).
+    min_cases : int
+        Fewest cases from which tau is estimated.
+    between_ratio : float, optional
+        Seed scatter over claimed error, used below `min_cases` (>= 1).
+
+    Returns
+    -------
+    mean : float
+    err : float
+        Standard error of the pooled mean.
+    tau : float
+        Between-case standard deviation (per case, from `between_ratio`, its
+        root mean square).
+    q : float
+        The chi^2 about the inverse-variance mean, on len(values) - 1 dof.
+
+    Examples
+    --------
+    Two equal cases: no scatter beyond their errors, tau = 0:
+
+    >>> random_effects_mean([1.0, 1.0, 1.0], [0.1, 0.1, 0.1])
+    (1.0, 0.05773502691896258, 0.0, 0.0)
+
+    Three cases at 0, 1 and 2 with errors 0.1: Q = 200, S1 = 300, S2 = 30000,
+    tau^2 = (200 - 2) / (300 - 100) = 0.99, and the mean's error is
+    sqrt((0.01 + 0.99) / 3):
+
+    >>> mean, err, tau, q = random_effects_mean([0.0, 1.0, 2.0], [0.1, 0.1, 0.1])
+    >>> round(mean, 12), round(err, 6), round(tau**2, 6), round(q, 9)
+    (1.0, 0.57735, 0.99, 200.0)
+    """
+    y = np.asarray(values, dtype=float)
+    s = np.asarray(errors, dtype=float)
+    if y.size == 0 or y.shape != s.shape or not np.all(s > 0.0):
+        msg = "random_effects_mean needs one error > 0 per value, and at least one value"
+        raise ValueError(msg)
+    w = 1.0 / s**2
+    fixed = float(np.sum(w * y) / np.sum(w))
+    q = float(np.sum(w * (y - fixed) ** 2))
+    k = y.size
+    if k >= min_cases:
+        s1, s2 = float(np.sum(w)), float(np.sum(w**2))
+        tau2 = max(0.0, (q - (k - 1)) / (s1 - s2 / s1)) if s1 > s2 / s1 else 0.0
+        var = s**2 + tau2
+        tau = math.sqrt(tau2)
+    elif between_ratio is not None:
+        var = s**2 * max(1.0, between_ratio) ** 2
+        tau = float(math.sqrt(np.mean(var - s**2)))
+    else:
+        var = s**2
+        tau = 0.0
+    ws = 1.0 / var
+    mean = float(np.sum(ws * y) / np.sum(ws))
+    return mean, float(math.sqrt(1.0 / np.sum(ws))), tau, q
+
+
+def power_factor(value: float, stat_err: float, prediction: float, tolerance: float, *,
+                 sys_err: float = 0.0, power: float = 0.8, confidence: float = 0.95) -> float | None:
+    """How many times the data (seeds) a verdict needs to decide with `power` at the measured effect.
+
+    With the deviation d = |value - prediction| taken as the truth, a
+    campaign k times as large has a statistical error stat_err / sqrt(k). Its
+    95% interval clears the nearer tolerance boundary with probability
+    `power` when |d - tolerance| >= (z_95 + z_power) sqrt(stat_err^2 / k +
+    sys_err^2), which gives k. Returns None when the systematic error alone
+    keeps that from happening (or d sits on the boundary), and 1.0 when the
+    data already have that power.
+
+    Examples
+    --------
+    A deviation 0.05 inside a tolerance 0.1, with a statistical error 0.05:
+    k = ((1.96 + 0.8416) * 0.05 / 0.05)^2 = 7.85:
+
+    >>> round(power_factor(1.05, 0.05, 1.0, 0.1), 2)
+    7.85
+    >>> power_factor(1.0, 0.01, 1.0, 0.1)
+    1.0
+    >>> power_factor(1.2, 0.05, 1.0, 0.1, sys_err=0.1) is None
+    True
+    """
+    z = float(stats.norm.ppf(0.5 + confidence / 2.0) + stats.norm.ppf(power))
+    distance = abs(abs(value - prediction) - tolerance)
+    need = (distance / z) ** 2 - sys_err**2
+    if need <= 0.0:
+        return None
+    return max(1.0, stat_err**2 / need)

@@ -179,3 +179,57 @@ def test_the_interval_against_the_tolerance(lo, hi, verdict):
 def test_a_tolerance_must_be_finite_and_positive(tolerance):
     with pytest.raises(ValueError, match="must be a finite number > 0"):
         verdict_from_bounds(0.0, 1.0, 0.5, tolerance)
+
+
+def test_random_effects_recovers_a_known_between_case_scatter():
+    import numpy as np
+
+    from drumflow_base.stats import random_effects_mean
+
+    rng = np.random.default_rng(7)
+    k, err, tau = 400, 0.05, 0.2
+    values = 1.0 + rng.normal(0.0, tau, k) + rng.normal(0.0, err, k)
+    mean, mean_err, tau_hat, _ = random_effects_mean(values, np.full(k, err))
+    assert abs(tau_hat - tau) < 0.03
+    # the pooled error is that of k cases each with err^2 + tau^2
+    assert abs(mean_err - np.sqrt((err**2 + tau**2) / k)) < 0.002
+    assert abs(mean - 1.0) < 3 * mean_err
+
+
+def test_random_effects_interval_covers_the_truth_95_percent_of_the_time():
+    import numpy as np
+
+    from drumflow_base.stats import random_effects_mean
+
+    rng = np.random.default_rng(11)
+    errs = np.array([0.05, 0.08, 0.1, 0.06, 0.07, 0.09])
+    hits = 0
+    trials = 2000
+    for _ in range(trials):
+        values = 0.3 + rng.normal(0.0, 0.1, errs.size) + rng.normal(0.0, errs)
+        mean, err, _, _ = random_effects_mean(values, errs)
+        hits += abs(mean - 0.3) <= 1.96 * err
+    # DerSimonian-Laird undercovers a little with six cases; it must not be far off
+    assert 0.88 <= hits / trials <= 0.97
+
+
+def test_random_effects_below_min_cases_uses_the_measured_seed_scatter():
+    from drumflow_base.stats import random_effects_mean
+
+    mean, err, tau, _ = random_effects_mean([1.0, 2.0], [0.1, 0.1], between_ratio=1.45)
+    assert mean == 1.5
+    assert abs(err - 0.1 * 1.45 / 2**0.5) < 1e-12
+    assert abs(tau - 0.1 * (1.45**2 - 1) ** 0.5) < 1e-12
+    assert abs(random_effects_mean([1.0, 2.0], [0.1, 0.1])[1] - 0.1 / 2**0.5) < 1e-15
+
+
+def test_power_factor_by_hand():
+    from drumflow_base.stats import power_factor
+
+    # d = 0.05 inside tol 0.1: |d - tol| = 0.05; k = (2.8016 * 0.05 / 0.05)^2
+    z = 1.959963984540054 + 0.8416212335729143
+    assert abs(power_factor(1.05, 0.05, 1.0, 0.1) - z**2) < 1e-9
+    # a systematic error eats part of the distance
+    k = power_factor(1.05, 0.05, 1.0, 0.1, sys_err=0.01)
+    assert abs(k - 0.05**2 / ((0.05 / z) ** 2 - 0.01**2)) < 1e-9
+    assert power_factor(1.0, 0.001, 1.0, 0.1) == 1.0
