@@ -38,18 +38,20 @@ checked, and every claim of :data:`drumflow.campaign.verdicts.CLAIMS` judged.
 """
 
 import csv
+import json
 import math
 import os
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
+from dem_cases.regimes import FROUDE_CENTRIFUGING
 from drumflow.campaign.cases import scene_family
 from drumflow.campaign.errors import CampaignError
 from drumflow.campaign.fits import fit_across_cases
 from drumflow.campaign.shapes import compare_forms, measure_case
 from drumflow.campaign.verdicts import CLAIMS, VERDICT_COLUMNS, Settings, judge_claims
 from drumflow_base.io import atomic_open, write_json
-from drumflow_base.profile_table import read_profile_table
+from drumflow_base.profile_table import read_profile_table, sidecar_path
 from drumflow_base.run_record import RunRecordError, read_diagnostics
 from drumflow_base.stats import json_safe
 from model import fit_profile_file
@@ -66,8 +68,42 @@ OPTIONAL = ("restitution", "series", "family", "theta_deg", "theta_err_deg", "no
 CASE_COLUMNS = REQUIRED + OPTIONAL
 """The columns of a case table, the required first."""
 _NUMBERS = ("omega", "H", "restitution", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s", "average_fraction")
-_POSITIVE = ("omega", "H")
 PROFILE_FIELDS = ("z", "velocity_rel", "velocity_rel_err", "volume_fraction", "volume_fraction_err", "temperature")
+
+H_RANGE = (1.0, 1e5)
+"""Drum radius H (d): more than one grain, and at most 1e5 d (a 1 m drum of 10 micrometre powder is 5e4 d)."""
+OMEGA_MAX = math.sqrt(FROUDE_CENTRIFUGING / H_RANGE[0])
+"""Omega (sqrt(g/d)) below which a drum of H > 1 d does not centrifuge; the case's own bound is sqrt(Fr_c / H)."""
+
+RANGES = {
+    # column: (low, low included, high, high included, why)
+    "omega": (0.0, False, OMEGA_MAX, False,
+              f"the drum must turn and must not centrifuge: Omega^2 H below {FROUDE_CENTRIFUGING:g}, the centrifuging"
+              f" Froude number of dem_cases.regimes, with H > {H_RANGE[0]:g} d"),
+    "H": (H_RANGE[0], False, H_RANGE[1], True, "a drum radius in grain diameters, more than one grain and no larger"
+                                               " than any lab drum"),
+    "restitution": (0.0, False, 1.0, True, "a coefficient of restitution"),
+    "theta_deg": (0.0, False, 90.0, False, "a flow angle of a surface flowing downhill"),
+    "theta_err_deg": (0.0, True, 90.0, False, "an error on the flow angle, 0 for none"),
+    "noise_floor": (0.0, True, 1.0, False, "a velocity noise floor in sqrt(g d), below the speed a grain gains"
+                                           " falling half its diameter, or no creep is left to measure"),
+    "cpu_s": (0.0, True, 1e12, False, "CPU seconds of one run, below 3e4 core-years"),
+    "average_fraction": (0.0, True, 1.0, True, "a share of the run's steps"),
+}
+"""The range of each number of a case table, and why: a value outside is refused before any fit."""
+
+SIDECAR_NUMBERS = ("theta_deg", "theta_err_deg", "noise_floor")
+"""The sidecar's numbers the judge reads (where the case table does not give them), checked against :data:`RANGES`."""
+
+
+def _allowed(column: str) -> str:
+    low, low_in, high, high_in, why = RANGES[column]
+    return f"{low:g} {'<=' if low_in else '<'} {column} {'<=' if high_in else '<'} {high:g} ({why})"
+
+
+def _in_range(value: float, column: str) -> bool:
+    low, low_in, high, high_in, _ = RANGES[column]
+    return (value >= low if low_in else value > low) and (value <= high if high_in else value < high)
 
 
 def _number(text: str, column: str, where: str) -> float | None:
@@ -78,23 +114,61 @@ def _number(text: str, column: str, where: str) -> float | None:
         value = float(text)
     except ValueError:
         raise CampaignError(f"{where}: column {column!r} has a non-numeric value {text!r}") from None
-    if not math.isfinite(value):
-        raise CampaignError(f"{where}: column {column!r} has {text!r}; every value must be finite")
-    if column in _POSITIVE and not value > 0.0:
-        raise CampaignError(f"{where}: column {column!r} has {text!r}; allowed: a number > 0")
-    if column in ("theta_err_deg", "noise_floor", "cpu_s") and value < 0.0:
-        raise CampaignError(f"{where}: column {column!r} has {text!r}; allowed: a number >= 0")
+    if not (math.isfinite(value) and _in_range(value, column)):
+        raise CampaignError(f"{where}: column {column!r} has {text!r}; allowed: {_allowed(column)}")
     return value
+
+
+def _check_froude(case: dict, where: str) -> None:
+    """Refuse a case whose drum centrifuges: Omega^2 H >= the centrifuging Froude number."""
+    omega, H = case["omega"], case["H"]
+    if omega * omega * H >= FROUDE_CENTRIFUGING:
+        raise CampaignError(f"{where}: column 'omega' has {omega!r}; allowed: 0 < omega < sqrt({FROUDE_CENTRIFUGING:g}"
+                            f" / H) = {math.sqrt(FROUDE_CENTRIFUGING / H):.4g} at H = {H:g} d (Omega^2 H ="
+                            f" {omega * omega * H:.3g}: the drum centrifuges, the bed rides round on the wall)")
+
+
+def _check_sidecars(case: dict, where: str) -> None:
+    """The sidecar numbers the judge will read for `case`, its profile's and its variants', in their ranges.
+
+    The judge reads a profile's ``theta_deg``, ``theta_err_deg`` and
+    ``noise_floor`` from its sidecar where the case table leaves them empty,
+    and each variant's ``theta_deg`` (and ``noise_floor``, if the table has
+    none). A missing or unreadable sidecar is left to the profile reader.
+    """
+    reads = [(case["profiles"], SIDECAR_NUMBERS)] + [(v, ("theta_deg", "noise_floor")) for v in case["variants"] or ()]
+    for profile, keys in reads:
+        path = sidecar_path(profile)
+        try:
+            data = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, ValueError):
+            continue
+        if not isinstance(data, dict):
+            continue
+        for key in keys:
+            value = data.get(key)
+            if case.get(key) is not None or isinstance(value, bool) or not isinstance(value, int | float):
+                continue  # given in the table, absent, or not a number (the profile reader names the last)
+            if not (math.isfinite(value) and _in_range(float(value), key)):
+                raise CampaignError(f"{path}: key {key!r} has {value!r} (the sidecar of the case on {where});"
+                                    f" allowed: {_allowed(key)}")
 
 
 def read_case_table(path: str | Path) -> list[dict]:
     """The rows of a case table, checked, with ``profiles`` resolved against the table's folder.
 
+    Every number must lie in its physical range (:data:`RANGES`), the drum
+    must not centrifuge (Omega^2 H below
+    :data:`dem_cases.regimes.FROUDE_CENTRIFUGING`), and so must the numbers the
+    judge will read from the profiles' sidecars (:data:`SIDECAR_NUMBERS`), so
+    that no fit starts on a value that would overflow or mean nothing.
+
     Raises
     ------
     CampaignError
-        Naming the file, the line and the column: a missing file or column, a
-        bad number, a repeated case name, no rows.
+        Naming the file, the line and the column (or the sidecar and its key)
+        and the allowed range: a missing file or column, a bad or out-of-range
+        number, a repeated case name, no rows.
     """
     path = Path(path)
     if not path.is_file():
@@ -134,10 +208,12 @@ def read_case_table(path: str | Path) -> list[dict]:
             if column in REQUIRED and value is None:
                 raise CampaignError(f"{where}: column {column!r} is empty")
             case[column] = value
+        _check_froude(case, where)
         for column in ("series", "family", "flow_regime"):
             case[column] = (row.get(column) or "").strip() or None
         variants = [v.strip() for v in (row.get("variants") or "").split(";") if v.strip()]
         case["variants"] = [str(path.parent / v) for v in variants] or None
+        _check_sidecars(case, where)
         cases.append(case)
     return cases
 

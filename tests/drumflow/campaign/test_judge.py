@@ -57,7 +57,7 @@ def test_sidecar_values_can_be_overridden_and_the_sidecar_may_then_be_missing(ta
     ("case,profiles,omega,H,colour\na,a.csv,0.02,20,red\n", r"unknown column 'colour'"),
     ("case,profiles,omega,H\n", r"a header and no cases"),
     ("case,profiles,omega,H\na,a.csv,fast,20\n", r"line 2: column 'omega' has a non-numeric value 'fast'"),
-    ("case,profiles,omega,H\na,a.csv,0.02,-20\n", r"line 2: column 'H' has '-20'; allowed: a number > 0"),
+    ("case,profiles,omega,H\na,a.csv,0.02,-20\n", r"line 2: column 'H' has '-20'; allowed: 1 < H <= 100000 \("),
     ("case,profiles,omega,H\na,a.csv,0.02,20\na,b.csv,0.03,20\n", r"line 3: case 'a' appears twice"),
     ("case,profiles,omega,H\na,missing.csv,0.02,20\n", r"missing\.csv: no such file"),
 ])
