@@ -3,17 +3,21 @@
 # tan(10 deg) = 0.176, rotating frictional end plates) at rates where the
 # model's finite-lambda flux (R^2 + lambda R + lambda^2/2 = R_17^2, with the
 # measured lambda ~ 2.8 d and gamma0 ~ 0.63) puts R/lambda >= 3:
-#   - four rates at H = 75 d, Omega = 0.011-0.016 (Eq. 14, gamma0 against R,
+#   - three rates at H = 75 d, Omega = 0.0125-0.016 (Eq. 14, gamma0 against R,
 #     R against Omega^(1/2)); the Froude number Omega^2 H stays <= 0.019;
 #   - a second seed at Omega = 0.014 (the seed-to-seed scatter);
 #   - H = 60 d at Omega = 0.016 (R_scaling's exponent of H; R/lambda ~ 3.5);
 #   - frictionless end walls at Omega = 0.014 (the walls' share of theta);
 #   - contact lists in every case (creep_needs_nonlocal, about +5% CPU).
 # Every case runs at the advised time step (0.15 Rayleigh times), fills for
-# 1.5 s (at rest by 1.2 s, docs/benchmarks.md), turns 0.25 revolutions of
+# 1.5 s (at rest by 1.2 s, docs/benchmarks.md), turns 0.45 revolutions of
 # transient and averages until gamma0 is within 5% and theta within 1% at two
-# checks in a row, at most 3 s (172 sqrt(d/g)). The four seed-1 rotating-wall cases at
-# H = 75 d share one fill.
+# checks in a row, at most 3 s (172 sqrt(d/g)). The three seed-1 rotating-wall cases at
+# H = 75 d share one fill. From the fill the bed turns rigidly, avalanches
+# at about 0.17 revolutions with its centroid 49-51 deg from the vertical,
+# and relaxes over some 0.3 revolutions more: at 0.25 revolutions of
+# transient the H = 60 d case (run first, and kept as it ran) was still
+# drifting when its averaging ended, so the others turn 0.45.
 # Size it first with
 #   .venv/bin/python benchmarks/paper_domain.py --size --rate 1.5e6
 # run it with
@@ -41,14 +45,14 @@ campaign:
     # --from-run on a flowing restart, docs/benchmarks.md).
     numerics.neighbor_skin: 0.75
     phases.fill: {seconds: 1.5}
-    phases.transient: {revolutions: 0.25}
+    phases.transient: {revolutions: 0.45}
     phases.average: {until_error: {gamma0: 0.05, theta: 0.01}, max: {seconds: 3.0}}
     output.contacts: true
   groups:
     - scene: default
       label: h75
       sweep:
-        drum.omega: [0.011, 0.0125, 0.014, 0.016]    # sqrt(g/d)
+        drum.omega: [0.0125, 0.014, 0.016]    # sqrt(g/d)
     - scene: default
       label: seed2
       set:
@@ -59,6 +63,7 @@ campaign:
       label: h60
       set:
         drum.radius: 60.0
+        phases.transient: {revolutions: 0.25}    # as it ran: see above
       sweep:
         drum.omega: [0.016]
     - scene: default
