@@ -4,14 +4,18 @@ r"""The report checked in a browser: headless Chromium opens it, clicks through 
 
 Chromium is driven through Selenium and Debian's ``chromium-driver`` (the
 W3C WebDriver protocol; Debian builds chromedriver from the same source as
-its chromium, so the two always match). The check clicks Cases > CASE >
+its chromium, so the two always match). On the front page it checks the
+verdict table (its first columns claim, verdict, domain and what would
+decide it, a known verdict per claim, every claim's evidence closed) and
+clicks the first claim's evidence open. Then it clicks Cases > CASE >
 velocity profile and diagnostics, then Campaign > verdicts, fitted
 parameters, theta and cost, and, when the report has a Rivals category (a
 case dumped its contact lists), its comparison table, profiles and mu(I);
 it waits for each view's embedded figure or table and saves
-``report-<view>.png``. Every failure, Chromium dying at start-up
-included, is a :class:`ReportCheckError`: one line and exit 2 on the
-command line.
+``report-<view>.png`` (``report-landing.png`` and
+``report-landing-evidence.png`` for the front page). Every failure,
+Chromium dying at start-up included, is a :class:`ReportCheckError`: one
+line and exit 2 on the command line.
 """
 
 import shutil
@@ -25,7 +29,8 @@ from drumflow_base.cli import ArgumentParser, run_cli
 from drumflow_base.errors import DrumflowError
 from drumflow_base.io import atomic_open, check_output_path
 
-__all__ = ["RIVAL_VIEWS", "VIEWS", "ReportCheckError", "check_report", "main"]
+__all__ = ["LANDING_COLUMNS", "RIVAL_VIEWS", "VERDICTS", "VIEWS", "ReportCheckError", "check_report",
+           "check_verdict_table", "main"]
 
 CHROMIUM_FLAGS = (
     "--headless",
@@ -51,6 +56,12 @@ VIEWS = (
     ("campaign-cost", ("Campaign",), "CPU seconds per rule", "frames"),
 )
 """Each view: its screenshot name, the menu path, the result to open, and what it must show."""
+
+LANDING_COLUMNS = ("claim", "verdict", "domain", "decide_with")
+"""The first columns of the front page's verdict table (``data-column`` of its headings)."""
+
+VERDICTS = ("holds", "fails", "inconclusive", "not tested")
+"""The verdicts a claim can have."""
 
 RIVAL_VIEWS = (
     ("rivals-comparison", ("Rivals",), "Bonamy-Mills against local mu(I) and non-local fluidity", "frames"),
@@ -79,6 +90,29 @@ window.__drumflow = {
     const link = document.querySelector('nav ol li a');
     if (link) link.click();
     return !!link;
+  },
+  verdictTable() {
+    const table = document.querySelector('#drumflow-verdicts table');
+    if (!table) return null;
+    const head = [...table.querySelectorAll('thead th')].map(th => th.dataset.column || th.textContent.trim());
+    const rows = [...table.querySelectorAll('tbody tr.claim')].map(tr => {
+      const badge = tr.querySelector('.verdict');
+      return {claim: tr.dataset.claim, verdict: badge ? badge.textContent.replace(/^[^a-z]+/, '').trim() : null,
+              cells: [...tr.children].map(td => td.innerText.trim())};
+    });
+    const disclosures = [...table.querySelectorAll('tbody tr.evidence details')];
+    return {head, rows, disclosures: disclosures.length, open: disclosures.filter(d => d.open).length,
+            hidden: disclosures.filter(d => !this.visible(d.querySelector('dl'))).length};
+  },
+  visible(element) {
+    // A closed <details> keeps its content laid out but unrendered (content-visibility): checkVisibility sees it.
+    return !!element && element.checkVisibility() && element.getClientRects().length > 0;
+  },
+  evidenceShown(claim) {
+    const details = document.querySelector(`#drumflow-verdicts tr.evidence[data-claim="${claim}"] details`);
+    const body = details && details.querySelector('dl');
+    if (!details || !details.open || !this.visible(body)) return null;
+    return body.innerText.trim().slice(0, 2000) || null;
   },
   shown() {
     const images = [...document.images].filter(i => i.src.startsWith('data:image/') && i.naturalWidth > 200)
@@ -157,11 +191,70 @@ def _screenshot(driver, path: Path) -> None:
         handle.write(png)
 
 
+def check_verdict_table(table: dict, where) -> None:
+    """The front page's verdict table as the browser shows it: its columns, its verdicts, its closed evidence.
+
+    Parameters
+    ----------
+    table : dict
+        ``__drumflow.verdictTable()``: the column keys, the claim rows (claim,
+        verdict, visible cells) and how many evidence disclosures there are,
+        open and hidden.
+    where : str or path-like
+        The report, for the messages.
+
+    Raises
+    ------
+    ReportCheckError
+        If the first columns are not :data:`LANDING_COLUMNS`, a row has no
+        known verdict, or a claim's evidence is missing, open or visible
+        before a click.
+    """
+    head = list(table["head"][:len(LANDING_COLUMNS)])
+    if head != list(LANDING_COLUMNS):
+        raise ReportCheckError(f"{where}: the front page's verdict table starts with the columns {head},"
+                               f" not {list(LANDING_COLUMNS)}")
+    if not table["rows"]:
+        raise ReportCheckError(f"{where}: the front page's verdict table has no claim")
+    for row in table["rows"]:
+        if row["verdict"] not in VERDICTS:
+            raise ReportCheckError(f"{where}: the claim {row['claim']!r} on the front page has the verdict"
+                                   f" {row['verdict']!r}, not one of {', '.join(VERDICTS)}")
+    if table["disclosures"] != len(table["rows"]):
+        raise ReportCheckError(f"{where}: the front page has {table['disclosures']} evidence disclosure(s) for"
+                               f" {len(table['rows'])} claims")
+    if table["open"] or table["hidden"] != table["disclosures"]:
+        raise ReportCheckError(f"{where}: the front page shows the evidence of"
+                               f" {max(table['open'], table['disclosures'] - table['hidden'])} claim(s)"
+                               " before a click")
+
+
+def _open_evidence(driver, where, table: dict, wait_for) -> dict:
+    """Check the front page's verdict table, click its first claim's evidence open and wait for the text."""
+    from selenium.common.exceptions import ElementClickInterceptedException, ElementNotInteractableException
+    from selenium.webdriver.common.by import By
+
+    check_verdict_table(table, where)
+    claim = table["rows"][0]["claim"]
+    summary = driver.find_element(By.CSS_SELECTOR, f'#drumflow-verdicts tr.evidence[data-claim="{claim}"] summary')
+    driver.execute_script("arguments[0].scrollIntoView({block: 'center'})", summary)
+    try:
+        summary.click()
+    except (ElementClickInterceptedException, ElementNotInteractableException) as exc:
+        raise ReportCheckError(f"{where}: the evidence of {claim!r} on the front page cannot be clicked:"
+                               f" {_first_line(exc)}") from None
+    wait_for("return !!__drumflow.evidenceShown(arguments[0])", f"the evidence of {claim!r} on the front page", claim,
+             seconds=5.0)
+    return {"claim": claim, "text": driver.execute_script("return __drumflow.evidenceShown(arguments[0])", claim)}
+
+
 def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chromium",
                  chromedriver: str = "chromedriver", views: tuple | None = None) -> dict:
     """Open a Snakemake report in headless Chromium as a reader would, and screenshot what it shows.
 
-    The check opens the report, then the ``Cases`` category, the case `case`
+    The check opens the report, checks the front page's verdict table
+    (:func:`check_verdict_table`) and clicks its first claim's evidence open,
+    then opens the ``Cases`` category, the case `case`
     and its velocity profile and diagnostics, then the ``Campaign`` category
     and its verdicts, parameter table, theta figure and cost table, then,
     when the menu has a ``Rivals`` category, its comparison table, rival
@@ -186,14 +279,17 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
     Returns
     -------
     dict
-        What each view showed: embedded images (natural sizes), frames and text.
+        What each view showed: embedded images (natural sizes), frames and
+        text; ``landing`` also has the verdict table (``verdicts``) and
+        ``landing-evidence`` the claim whose evidence was opened and its text.
 
     Raises
     ------
     ReportCheckError
         If the report or the screenshot folder is unusable, Chromium does
-        not start, or a menu entry is missing or a view shows no figure or
-        table.
+        not start, the front page's verdict table is missing or wrong or its
+        evidence does not open, or a menu entry is missing or a view shows no
+        figure or table.
     """
     if not Path(report_html).is_file():
         raise ReportCheckError(f"{report_html}: no such report (make one with snakemake --report)")
@@ -218,8 +314,11 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
         wait_for("return !!document.querySelector('#app nav') && document.body.textContent.includes('Results')",
                  "the menu")
         run(_CLICK_JS)
+        wait_for("return !!__drumflow.verdictTable()", "the verdict table on the front page (#drumflow-verdicts)")
         _screenshot(driver, screenshot_dir / "report-landing.png")
-        seen["landing"] = run("return __drumflow.shown()")
+        seen["landing"] = {**run("return __drumflow.shown()"), "verdicts": run("return __drumflow.verdictTable()")}
+        seen["landing-evidence"] = _open_evidence(driver, report_html, seen["landing"]["verdicts"], wait_for)
+        _screenshot(driver, screenshot_dir / "report-landing-evidence.png")
         def open_menu(entries: list[str]) -> str | None:
             """Click through the menu from home; the entry that was missing, if one was.
 
@@ -268,7 +367,11 @@ def _main(argv=None) -> int:
     seen = check_report(args.report, args.screenshots, case=args.case, chromium=args.chromium,
                         chromedriver=args.chromedriver)
     for view, shown in seen.items():
-        print(f"{view}: {len(shown['images'])} figure(s), {len(shown['frames'])} table frame(s)")
+        if view == "landing-evidence":
+            print(f"{view}: the evidence of {shown['claim']} opened")
+            continue
+        print(f"{view}: {len(shown['images'])} figure(s), {len(shown['frames'])} table frame(s)"
+              + (f", the verdict table of {len(shown['verdicts']['rows'])} claims" if "verdicts" in shown else ""))
     print(f"screenshots: {args.screenshots}/report-*.png")
     return 0
 

@@ -1,24 +1,30 @@
 r"""The report's campaign figures and tables.
 
 For the campaign: theta against Omega (Eq. 14), R against H Omega^(1/2)
-(Eq. 17), the verdicts on the model's claims, the fitted parameters beside
-the paper's, and the cost of each rule.
+(Eq. 17), the verdicts on the model's claims (and the report's front page's
+verdict table, :func:`verdict_landing`), the fitted parameters beside the
+paper's with each case's R/lambda, and the cost of each rule.
 
 Every function takes plain paths or data and writes one file atomically.
 """
 
+import csv
 import html
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from drumflow.campaign.verdicts import VERDICT_COLUMNS
 from drumflow.report._figures import PAPER_STYLE, new_figure, read_json, save_figure
-from drumflow.report.html import format_number, format_pm, html_table, write_page
+from drumflow.report.html import format_number, format_pm, html_table, write_fragment, write_page
+from drumflow_base.errors import DrumflowError
 from model import flow_angle
 from model.paper import PAPER
 
-__all__ = ["cost_table_html", "parameter_table", "plot_flow_angle", "plot_thickness", "reference_table", "verdict_table"]
+__all__ = ["R_over_lambda", "cost_table_html", "parameter_table", "plot_flow_angle", "plot_thickness", "read_verdicts",
+           "reference_table", "verdict_badge", "verdict_landing", "verdict_rows_html", "verdict_table"]
 
 EXPERIMENTS = {
     "creep_orpe_khakhar": 1.1,
@@ -92,33 +98,190 @@ def plot_thickness(campaign_json, output) -> None:
     save_figure(fig, output)
 
 
-VERDICT_COLOURS = {"holds": "#d7f0d7", "inconclusive": "#fbeec6", "fails": "#f6d0d0", "not tested": "#e8e8e8"}
-"""The background of each verdict in the table."""
+VERDICT_BADGES = {
+    "holds": ("&#10003;", "#d7f0d7", "#14532d", "1px solid"),
+    "fails": ("&#10007;", "#f6d0d0", "#7f1d1d", "2px solid"),
+    "inconclusive": ("?", "#fbeec6", "#713f12", "1px dashed"),
+    "not tested": ("&#8211;", "#ececec", "#374151", "1px dotted"),
+}
+"""Each verdict's mark, background, text colour and border: told apart by the word, the mark and the border, not by
+the colour alone (dark text on a light ground, contrast above 7:1)."""
+
+LANDING_ID = "drumflow-verdicts"
+"""The id of the front page's verdict table (:func:`verdict_landing`), which the Chromium check looks for."""
+
+VERDICT_HEAD = (("claim", "claim"), ("verdict", "verdict"), ("domain", "judged in (R/&lambda; of its cases)"),
+                ("decide_with", "what would decide it"))
+"""The first columns of every verdict table: the column of verdicts.csv and its heading."""
+
+_LANDING_CSS = (
+    f"#{LANDING_ID}{{font-size:13px;line-height:1.35;margin:0 0 1.2em 0}}"
+    f"#{LANDING_ID} table{{border-collapse:collapse;width:100%;margin:0}}"
+    f"#{LANDING_ID} caption{{font-weight:bold;text-align:left;margin:4px 0}}"
+    f"#{LANDING_ID} th,#{LANDING_ID} td{{border:1px solid #bbb;padding:3px 6px;text-align:left;vertical-align:top}}"
+    f"#{LANDING_ID} th{{background:#eee}}"
+    f"#{LANDING_ID} tr.evidence td{{border-top:none;background:#fafafa;padding:1px 6px 3px 18px}}"
+    f"#{LANDING_ID} summary{{cursor:pointer;color:#1d4ed8}}"
+    f"#{LANDING_ID} dt{{font-weight:bold;margin-top:4px}}#{LANDING_ID} dd{{margin:0 0 0 1em}}"
+    f"#{LANDING_ID} p{{margin:4px 0}}"
+    f"#{LANDING_ID} code::before,#{LANDING_ID} code::after{{content:none}}"
+    # Snakemake keeps its front page's text to 32rem (Tailwind's max-w-lg): room for the table's four columns.
+    f".max-w-lg:has(#{LANDING_ID}){{max-width:min(64rem,calc(100vw - 24rem))}}"
+    # and centres it in a scrolling box, which cuts off the top of a page taller than the window: start at the top.
+    f".h-screen.items-center:has(#{LANDING_ID}){{align-items:flex-start;justify-content:flex-start}}"
+)
+"""The front page's table is part of the report's own page, not a frame: its style is scoped to its id."""
+
+
+def _text(value) -> str:
+    """A text column of a verdict row: empty for a missing or blank cell."""
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return ""
+    return str(value).strip()
+
+
+def _number(value):
+    """A number column of a verdict row: None for a missing, blank or non-numeric cell."""
+    if value is None or isinstance(value, bool):
+        return None
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        return None
+    return number if math.isfinite(number) else None
+
+
+def read_verdicts(path) -> list[dict]:
+    """The verdict rows of ``verdicts.csv`` or of ``campaign.json``'s ``verdicts``, by the judge's columns.
+
+    Every row has every column of ``VERDICT_COLUMNS``; a column the file
+    lacks (a table from before ``assumptions`` and ``domain``) is empty.
+
+    Raises
+    ------
+    drumflow_base.errors.DrumflowError
+        If a row has no ``claim_id`` or no ``verdict``.
+    """
+    path = Path(path)
+    if path.suffix == ".json":
+        items = read_json(path).get("verdicts") or []
+    else:
+        with open(path, newline="", encoding="utf-8") as handle:
+            items = list(csv.DictReader(handle))
+    rows = []
+    for item in items:
+        missing = [name for name in ("claim_id", "verdict") if not _text(item.get(name))]
+        if missing:
+            raise DrumflowError(f"{path}: a verdict row has no {' or '.join(missing)}")
+        row = {name: _text(item.get(name)) for name in VERDICT_COLUMNS}
+        for name in ("measured", "uncertainty", "prediction", "tolerance"):
+            row[name] = _number(item.get(name))
+        rows.append(row)
+    return rows
+
+
+def verdict_badge(verdict: str) -> str:
+    """The verdict as a badge: its mark and its word, on its colour, with its border."""
+    mark, background, colour, border = VERDICT_BADGES.get(verdict, ("", "#ffffff", "#111111", "1px solid"))
+    mark_html = f'<span aria-hidden="true">{mark}</span> ' if mark else ""
+    slug = html.escape(verdict.replace(" ", "-"))
+    return (f'<span class="verdict verdict-{slug}" style="background:{background};color:{colour};'
+            f'border:{border} {colour};border-radius:3px;padding:1px 6px;white-space:nowrap;font-weight:bold">'
+            f"{mark_html}{html.escape(verdict)}</span>")
+
+
+def _measured(row: dict) -> str:
+    text = format_number(row["measured"], 3)
+    if row["measured"] is not None and row["uncertainty"] is not None:
+        text += f" &plusmn; {row['uncertainty']:.2g}"
+    return text
+
+
+def _evidence(row: dict) -> str:
+    """What a verdict rests on, for its disclosure: the criterion, the numbers, the assumptions, the evidence."""
+    numbers = (f"measured {_measured(row)} (95%), prediction {format_number(row['prediction'], 3)}, "
+               f"tolerance {format_number(row['tolerance'], 3)}")
+    parts = [("criterion", html.escape(row["criterion"]) or "&ndash;"), ("numbers", numbers)]
+    if row["assumptions"]:
+        parts.append(("what its derivation assumes", html.escape(row["assumptions"])))
+    parts.append(("evidence from this campaign", html.escape(row["evidence"]) or "&ndash;"))
+    return "<dl>" + "".join(f"<dt>{name}</dt><dd>{text}</dd>" for name, text in parts) + "</dl>"
+
+
+def verdict_rows_html(rows: list[dict], *, numbers: bool = False, caption: str = "") -> str:
+    """The verdict table: claim, verdict, domain, what would decide it, each claim's evidence in a disclosure.
+
+    Each claim is a row of :data:`VERDICT_HEAD` (with the measured value,
+    prediction and tolerance after them when `numbers`), followed by a row
+    holding a closed ``<details>`` with its criterion, numbers, assumptions
+    and evidence: a click away, never in the visible cells.
+    """
+    head = list(VERDICT_HEAD)
+    if numbers:
+        head += [("measured", "measured (&plusmn; 95%)"), ("prediction", "prediction"), ("tolerance", "tolerance")]
+    header = "".join(f'<th scope="col" data-column="{key}">{text}</th>' for key, text in head)
+    body = []
+    for row in rows:
+        claim_id = html.escape(row["claim_id"])
+        cells = [f"<code>{claim_id}</code><br>{html.escape(row['claim'])}", verdict_badge(row["verdict"]),
+                 html.escape(row["domain"]), html.escape(row["decide_with"])]
+        if numbers:
+            cells += [_measured(row), format_number(row["prediction"], 3), format_number(row["tolerance"], 3)]
+        tds = "".join(f'<td data-column="{key}">{cell}</td>' for (key, _), cell in zip(head, cells, strict=True))
+        body.append(f'<tr class="claim" data-claim="{claim_id}" data-verdict="{html.escape(row["verdict"])}">{tds}</tr>'
+                    f'<tr class="evidence" data-claim="{claim_id}"><td colspan="{len(head)}"><details>'
+                    f"<summary>evidence and criterion of <code>{claim_id}</code></summary>{_evidence(row)}"
+                    "</details></td></tr>")
+    cap = f"<caption>{caption}</caption>" if caption else ""
+    return f'<table class="verdicts">{cap}<thead><tr>{header}</tr></thead><tbody>{"".join(body)}</tbody></table>'
+
+
+_VERDICT_RULE = (
+    "A claim <b>holds</b> when the 95% interval of the measured quantity lies within the tolerance of the "
+    "prediction, <b>fails</b> when it lies outside, and is <b>inconclusive</b> when it straddles the boundary; "
+    "<b>not tested</b> means the campaign has no case that tests it (it does not vary what the claim is about, or "
+    "no case lies in the domain the claim's derivation assumes). The domain is the range of R/&lambda; of the "
+    "cases the claim was judged on."
+)
+
+
+def verdict_landing(verdicts, output) -> None:
+    """The front page's verdict table: an HTML fragment for workflow/report/workflow.rst to take in.
+
+    One row per claim: the claim, its verdict, the domain it was judged in
+    (its cases' R/lambda) and what would decide it; the criterion and the
+    evidence one click away, in a ``<details>`` under each row.
+
+    Parameters
+    ----------
+    verdicts : path-like
+        ``verdicts.csv`` (or ``campaign.json``) of the judge; a table without
+        the ``domain`` column shows empty cells.
+    output : path-like
+        The fragment to write.
+    """
+    rows = read_verdicts(verdicts)
+    counts = {verdict: sum(row["verdict"] == verdict for row in rows) for verdict in VERDICT_BADGES}
+    tally = ", ".join(f"{n} {verdict}" for verdict, n in counts.items() if n)
+    body = (f'<div id="{LANDING_ID}"><style>{_LANDING_CSS}</style>'
+            f"{verdict_rows_html(rows, caption=f'Does the DEM back the model? {len(rows)} claims: {tally}')}"
+            f"<p>{_VERDICT_RULE} Open a claim's evidence for its criterion, its numbers and the cases behind it; "
+            "the full table is Campaign &gt; verdicts on the model's claims (docs/verdicts.md).</p></div>")
+    write_fragment(output, body)
 
 
 def verdict_table(campaign_json, output) -> None:
-    """The model's claims, each with its verdict, the measured deviation and its interval, and the numbers behind it.
+    """The model's claims: the front page's columns, the measured value, prediction and tolerance, and the evidence.
 
-    The same rows as ``verdicts.csv`` (python -m drumflow judge).
+    The same rows as ``verdicts.csv`` (python -m drumflow judge); `campaign_json`
+    may be either file. Each claim's criterion and evidence are in a
+    ``<details>`` under its row.
     """
-    data = read_json(campaign_json)
-    rows = []
-    for item in data["verdicts"]:
-        colour = VERDICT_COLOURS.get(item["verdict"], "#ffffff")
-        measured = format_number(item.get("measured"), 3)
-        if item.get("uncertainty") is not None:
-            measured += f" &plusmn; {item['uncertainty']:.2g}"
-        rows.append([f"<code>{html.escape(item['claim_id'])}</code><br>{html.escape(item['claim'])}",
-                     f'<span style="background:{colour};padding:2px 6px">{html.escape(item["verdict"])}</span>',
-                     measured, format_number(item.get("prediction"), 3), format_number(item.get("tolerance"), 3),
-                     html.escape(item.get("criterion") or ""), html.escape(item.get("decide_with") or ""),
-                     f'<div style="text-align:left;max-width:40em">{html.escape(item["evidence"])}</div>'])
-    body = html_table(rows, ["claim", "verdict", "measured (&plusmn; 95%)", "prediction", "tolerance", "criterion",
-                             "what would decide it", "evidence from this campaign"],
-                      caption="Does the DEM back the model?")
-    body += ("<p>A claim <b>holds</b> when the 95% interval of the measured quantity lies within the tolerance "
-             "of the prediction, <b>fails</b> when it lies outside, and is <b>inconclusive</b> when it straddles "
-             "the boundary; <b>not tested</b> means the campaign does not vary what the claim is about. Errors come "
+    body = ("<style>table.verdicts td,table.verdicts th{text-align:left;vertical-align:top}"
+            "table.verdicts summary{cursor:pointer}"
+            "table.verdicts dt{font-weight:bold}table.verdicts dd{margin:0 0 4px 1em;max-width:60em}</style>"
+            + verdict_rows_html(read_verdicts(campaign_json), numbers=True, caption="Does the DEM back the model?"))
+    body += (f"<p>{_VERDICT_RULE} Errors come "
              "from the data (block averages, seeds), widened by the Birge ratio, with the spread over the fit "
              "windows added; the chi&sup2; p-values of the predictions are given with their real degrees of "
              "freedom. Cases that miss a precondition a claim needs are left out of it, with the reason. The "
@@ -156,16 +319,18 @@ def parameter_table(campaign_json, output) -> None:
             format_pm(c.get("theta_deg"), c.get("theta_err_deg")),
             format_pm(c.get("gamma0"), c.get("gamma0_err")), format_pm(c.get("slope"), c.get("slope_err")),
             format_pm(c.get("lam"), c.get("lam_err")), format_pm(c.get("R"), c.get("R_err")),
+            format_number(R_over_lambda(c), 3),
             format_pm(c.get("R_shared"), c.get("R_shared_err")), format_number(c.get("R_eq17_shared"), 3), format_number(c.get("chi2_red"), 3),
             html.escape(c["status"]), html.escape(str(c.get("form_used", ""))), _steady(c), _preconditions(c),
         ])
     header = ["case", "&Omega;", "H", "e", "&theta; (deg)", "&gamma;&#775;<sub>0</sub>", "layer slope", "&lambda;",
-              "R (own fit)", "R (shared fit)", "R (Eq. 17)", "&chi;&sup2;/dof", "own fit", "form used", "steady",
+              "R (own fit)", "R/&lambda;", "R (shared fit)", "R (Eq. 17)", "&chi;&sup2;/dof", "own fit", "form used", "steady",
               "preconditions"]
     body += "<br>" + html_table(case_rows, header, caption="Cases")
     body += ("<p>Own fit: Eq. 11 fitted to the case's bed-frame velocity alone. Layer slope: the straight-line fit "
              "of the flowing layer (the linear regime), which the verdicts on &gamma;&#775;<sub>0</sub> use; e: the "
-             "restitution. Shared fit: &gamma;&#775;<sub>0</sub> and "
+             "restitution. R/&lambda;: the own fit's, the ratio the model's derivation (Eqs. 9-12, 17) assumes "
+             "large; the verdicts judge a claim on the cases in its domain. Shared fit: &gamma;&#775;<sub>0</sub> and "
              "&lambda; common to every case, one R per case (the paper's Fig. 2b procedure). R (Eq. 17): "
              "H (4&Omega; / 3&gamma;&#775;<sub>0</sub>)<sup>1/2</sup> with the shared &gamma;&#775;<sub>0</sub>. "
              "Errors are one standard error, widened by the Birge ratio.</p>")
@@ -218,6 +383,15 @@ def reference_table(campaign_json, output) -> None:
     body = html_table(rows, ["quantity", "this campaign", "paper (Bonamy &amp; Mills 2003)", "drum experiments",
                              "what explains the difference"], caption="Reference values")
     write_page(output, "Reference values", body)
+
+
+def R_over_lambda(case: dict) -> float | None:
+    """A case's R/lambda: the judge's ``R_over_lambda``, or R / lam of its own fit when the row has none."""
+    ratio = _number(case.get("R_over_lambda"))
+    if ratio is not None:
+        return ratio
+    R, lam = _number(case.get("R")), _number(case.get("lam"))
+    return R / lam if R is not None and lam else None
 
 
 def _steady(case: dict) -> str:

@@ -7,7 +7,7 @@ import numpy as np
 
 from drumflow_base.io import atomic_open
 
-__all__ = ["format_number", "format_pm", "html_table", "write_page"]
+__all__ = ["format_number", "format_pm", "html_table", "write_fragment", "write_page"]
 
 TABLE_CSS = (
     "body{font-family:sans-serif;font-size:14px;margin:12px}"
@@ -24,6 +24,17 @@ def write_page(path, title: str, body: str) -> None:
             f"<style>{TABLE_CSS}</style></head><body>{body}</body></html>\n")
     with atomic_open(path) as handle:
         handle.write(page)
+
+
+def write_fragment(path, body: str) -> None:
+    """Write an HTML fragment (no ``<html>`` or ``<head>``) to `path`, atomically, as ASCII.
+
+    The report's front page takes it in with a ``.. raw:: html`` directive
+    (workflow/report/workflow.rst), whatever encoding docutils reads it in:
+    every other character is written as a character reference.
+    """
+    with atomic_open(path) as handle:
+        handle.write(body.encode("ascii", "xmlcharrefreplace").decode("ascii") + "\n")
 
 
 def format_number(value, digits: int = 4) -> str:

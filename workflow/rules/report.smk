@@ -52,7 +52,10 @@ rule plot_case:
 rule plot_campaign:
     input:
         campaign=rules.judge_campaign.output.campaign,
+        verdicts=rules.judge_campaign.output.verdicts,
     output:
+        # The front page's verdict table: workflow/report/workflow.rst takes it in, so it is no result of its own.
+        landing="results/plot_campaign/{campaign}/landing.html",
         theta=report(
             "results/plot_campaign/{campaign}/theta.png",
             caption="../report/theta.rst",

@@ -1,4 +1,4 @@
-"""Glue: the campaign figures, parameter table and verdicts of the report (drumflow.report.campaign_figures)."""
+"""Glue: the campaign figures and tables of the report, and its front page's verdict table (drumflow.report.campaign_figures)."""
 
 import sys
 
@@ -9,4 +9,5 @@ report.plot_flow_angle(snakemake.input.campaign, snakemake.output.theta)
 report.plot_thickness(snakemake.input.campaign, snakemake.output.thickness)
 report.parameter_table(snakemake.input.campaign, snakemake.output.parameters)
 report.verdict_table(snakemake.input.campaign, snakemake.output.verdicts)
+report.verdict_landing(snakemake.input.verdicts, snakemake.output.landing)
 report.reference_table(snakemake.input.campaign, snakemake.output.reference)

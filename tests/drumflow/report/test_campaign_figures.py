@@ -37,6 +37,34 @@ def test_the_verdict_table_shows_every_claim_with_its_verdict(campaign_json, tmp
     assert page.count("what would decide it") == 1
 
 
+def test_the_front_pages_table_shows_the_judges_domain_and_what_would_decide_each_claim(campaign_json, tmp_path):
+    import csv
+
+    from tests.drumflow.report.test_landing import _parse
+
+    verdicts_csv = campaign_json.with_name("verdicts.csv")
+    with open(verdicts_csv, newline="") as handle:
+        rows = list(csv.DictReader(handle))
+    campaign_figures.verdict_landing(verdicts_csv, tmp_path / "landing.html")
+    table = _parse(tmp_path / "landing.html")
+    assert table.head == ["claim", "verdict", "domain", "decide_with"]
+    assert any(row["domain"] for row in rows)
+    for row in rows:
+        assert table.cells[row["claim_id"]][2:] == [row["domain"], row["decide_with"]]
+
+
+def test_the_parameter_table_gives_the_judges_R_over_lambda(campaign_json, tmp_path):
+    from tests.drumflow.report.test_landing import _case_cells
+
+    campaign_figures.parameter_table(campaign_json, tmp_path / "parameters.html")
+    cells = _case_cells(tmp_path / "parameters.html")
+    cases = json.loads(campaign_json.read_text())["cases"]
+    assert any(case.get("R_over_lambda") for case in cases)
+    for case in cases:
+        if case.get("R_over_lambda") is not None:
+            assert cells[case["case"]]["R/\u03bb"] == f"{case['R_over_lambda']:.3g}"
+
+
 def test_the_parameter_table_says_per_case_which_form_and_whether_it_was_steady(campaign_json, tmp_path):
     campaign_figures.parameter_table(campaign_json, tmp_path / "parameters.html")
     page = (tmp_path / "parameters.html").read_text()
