@@ -5,7 +5,8 @@ default) this prints what ``python -m dem_cases check`` would, in one table:
 its grains, its steps per phase (fill, transient, the longest averaging),
 its core-hours at a measured LIGGGHTS rate, and its flowing layer predicted
 from the model's finite-lambda flux condition (R^2 + lambda R + lambda^2/2 =
-R_17^2, ``model.equations.finite_lambda_thickness``) with the lambda and
+R_17^2, ``model.equations.finite_lambda_thickness`` through
+``dem_cases.domain.layer_thickness``) with the lambda and
 gamma0 measured on this drum. Cases that share a fill (``dem_cases.fills``)
 count their fill once. It ends with the campaign's total against the budget
 and exits 1 when the campaign does not fit it.
@@ -26,12 +27,12 @@ import math
 import sys
 from pathlib import Path
 
+from dem_cases.domain import R_OVER_LAMBDA_MIN, layer_thickness
 from dem_cases.fills import fill_key
 from dem_cases.regimes import FROUDE_CASCADING
 from dem_cases.schedule import plan_schedule
 from drumflow.campaign.cases import load_campaign_config
 from drumflow.campaign.errors import CampaignError
-from model.equations import finite_lambda_thickness
 
 HERE = Path(__file__).resolve().parent
 
@@ -39,8 +40,8 @@ PAPER_DRUM_LAMBDA = 2.85
 """lambda (d) measured on the paper's drum (benchmarks/results/advised/paper_goal.json: 2.93 +- 0.07 and 2.86)."""
 PAPER_DRUM_GAMMA0 = 0.63
 """gamma0 (sqrt(g/d)) measured on the paper's drum (paper_goal.json: 0.627 +- 0.016)."""
-DOMAIN = 3.0
-"""R/lambda from which the dropped e^(-R/lambda) terms of Eqs. 9-12 are 5%."""
+DOMAIN = R_OVER_LAMBDA_MIN
+"""R/lambda from which the dropped e^(-R/lambda) terms of Eqs. 9-12 are 5% (dem_cases.domain)."""
 
 
 def size_campaign(config_path: Path, rate: float, lam: float, gamma0: float) -> tuple[list[dict], float]:
@@ -63,8 +64,8 @@ def size_campaign(config_path: Path, rate: float, lam: float, gamma0: float) -> 
         steps = schedule.transient + schedule.average + (schedule.fill if fill_counted else 0)
         core_hours = grains * steps / rate / 3600.0
         total += core_hours
-        R17 = scene.drum.radius * math.sqrt(4.0 * scene.drum.omega / (3.0 * gamma0))
-        R = finite_lambda_thickness(R17, lam)
+        layer = layer_thickness(scene.drum.omega, scene.drum.radius, gamma0=gamma0, lam=lam)
+        R17, R = layer.R_17, layer.R
         rows.append({
             "case": case.name, "grains": grains, "omega": scene.drum.omega, "H": scene.drum.radius,
             "fill_steps": schedule.fill if fill_counted else 0, "transient_steps": schedule.transient,

@@ -2,19 +2,23 @@
 
 Commands
 --------
-check SCENE.yaml
+check SCENE.yaml [--json]
     Validate a scene and print its particle count, time step and steps, the
     flow regime it is predicted to fall in (with the numbers that decide it),
-    its estimated cost in core-hours, and a warning for each reason the
-    Bonamy-Mills model will not describe it (:mod:`dem_cases.regimes`).
+    its estimated cost in core-hours, a warning for each reason the
+    Bonamy-Mills model will not describe it (:mod:`dem_cases.regimes`), the
+    claims it cannot test at its predicted R/lambda (the finite-lambda R of
+    :mod:`dem_cases.domain`) and the Omega or H that would bring it to
+    R/lambda >= 3; with ``--json``, the same as one JSON document instead.
 render SCENE.yaml -o RUNDIR
     Write the LIGGGHTS decks, meshes and ``scene.json`` into RUNDIR.
-advise SCENE.yaml --tolerance T [--quantities gamma0,theta,decay_length] [--table CSV] [--strict]
+advise SCENE.yaml --tolerance T [--quantities gamma0,theta,decay_length] [--table CSV] [--strict] [--json]
     The cheapest settings whose measured shifts (``benchmarks/results/tradeoff.csv``)
     stay within the tolerance for the quantities named, and the speed-up
     against the scene as given (:mod:`dem_cases.advisor`). It says where
     the scene lies outside what was measured; with ``--strict`` it refuses
-    such a scene.
+    such a scene; with ``--json`` it prints the advice as one JSON document
+    instead of the text.
 run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR] [--from-fill FILLDIR]
     Run (or resume) the case and write ``diagnostics.json``; with
     ``--workdir``, copy the rendered case to DIR and run it there; with
@@ -60,6 +64,7 @@ def build_parser() -> ArgumentParser:
 
     check = commands.add_parser("check", help="validate a scene file")
     check.add_argument("scene", type=Path, help="scene YAML file")
+    check.add_argument("--json", action="store_true", help="print the summary as one JSON document, not the text")
 
     render = commands.add_parser("render", help="render a scene into a run folder")
     render.add_argument("scene", type=Path, help="scene YAML file")
@@ -77,6 +82,7 @@ def build_parser() -> ArgumentParser:
     advise_.add_argument("--table", type=Path, default=TABLE, help="the tradeoff table (default: the measured one)")
     advise_.add_argument("--strict", action="store_true",
                          help="refuse a scene that differs from the drum the table was measured on")
+    advise_.add_argument("--json", action="store_true", help="print the advice as one JSON document, not the text")
 
     run = commands.add_parser("run", help="run or resume a rendered case in LIGGGHTS")
     run.add_argument("rundir", type=Path, help="run folder made by 'render'")
@@ -106,19 +112,59 @@ def _numbers_line(numbers: dict) -> str:
             f" Froude number Omega^2 H = {n['froude']:.3g}; the drum turns {n['revolutions']:.3g} revolutions"
             f" ({n['rotation_before_average_rad']:.3g} rad before averaging, {n['rotation_averaged_rad']:.3g} rad"
             f" averaged); {n['grains_across_drum']:g} grains across the drum, a bed {n['bed_depth']:.3g} d deep at"
-            f" the centre, a gap of {n['layers_across_gap']:g} d; R = {n['flowing_layer_thickness']:.3g} d by Eq. 17"
-            f" (H/R = {n['radius_over_layer']:.3g}, R/lambda = {n['layer_over_lambda']:.3g}); time step"
+            f" the centre, a gap of {n['layers_across_gap']:g} d; {_layer_text(n)}; time step"
             f" {n['timestep_fraction_rayleigh']:.3g} of the Rayleigh time, {n['timestep_fraction_hertz']:.3g} of"
             " the Hertz time")
 
 
-def check_scene(path: Path, stream=None) -> dict:
-    """Validate a scene and print its steps, predicted regime, cost and warnings.
+def _layer_text(n: dict) -> str:
+    R, R_17 = n["flowing_layer_thickness"], n["flowing_layer_thickness_eq17"]
+    if R is None:
+        return "no flowing layer thinner than the drum (Eq. 17's R_17 >= H)"
+    finite = f"R^2 + lambda R + lambda^2/2 = R_17^2, R_17 = {R_17:.3g} d by Eq. 17"
+    if R == 0.0:
+        return f"R = 0 ({finite}: the creep alone carries the flux)"
+    return f"R = {R:.3g} d ({finite}; H/R = {n['radius_over_layer']:.3g}, R/lambda = {n['layer_over_lambda']:.3g})"
+
+
+def _domain_lines(domain: dict) -> list[str]:
+    """What the scene cannot test at its R/lambda and H/R, and the Omega or H that would bring it to R/lambda >= 3."""
+    outside = domain["claims_outside_domain"]
+    if not outside:
+        return []
+    by_reason: dict[str, list[str]] = {}
+    for claim, why in domain["claims_outside_domain_why"].items():
+        by_reason.setdefault(why, []).append(claim)
+    lines = [f"domain: this case cannot test {', '.join(claims)}: {why}" for why, claims in by_reason.items()]
+    if "R_scaling" not in outside:
+        lines.append(f"domain: R_scaling is judged at any R/lambda with the finite-lambda R (H/R ="
+                     f" {domain['H_over_R']:.3g} >= {domain['H_over_R_min']:g})")
+    ratio, least = domain["R_over_lambda"], domain["R_over_lambda_min"]
+    if ratio is None or ratio < least:
+        lines.append(f"domain: to reach R/lambda >= {least:g}: {domain['domain_omega_min_reason']};"
+                     f" {domain['domain_H_min_reason']}")
+    return lines
+
+
+def check_scene(path: Path, stream=None, *, as_json: bool = False) -> dict:
+    """Validate a scene and print its steps, predicted regime, cost, warnings and the claims it cannot test.
+
+    Parameters
+    ----------
+    path : path-like
+        The scene file.
+    stream : file, optional
+        Where to print (default stdout).
+    as_json : bool
+        Print the summary as one JSON document instead of the text.
 
     Returns
     -------
     dict
-        The summary printed as JSON after the readable lines.
+        The summary: ``particle_count``, ``timestep_si``, ``steps``, ``regime``
+        (:meth:`dem_cases.regimes.Prediction.to_dict`, with ``numbers`` and
+        ``domain``: ``claims_outside_domain``, ``domain_omega_min``,
+        ``domain_H_min``, ...), ``cost`` and, for an error target, ``average``.
 
     Raises
     ------
@@ -156,10 +202,18 @@ def check_scene(path: Path, stream=None) -> dict:
         summary["average"] = {"until_error": dict(average.until_error), "check_every_steps": schedule.check_every,
                               "max_steps": schedule.average}
     lines += [f"warning: {text}" for text in prediction.warnings]
+    lines += _domain_lines(prediction.domain)
+    domain = prediction.domain
     if prediction.model_applies:
-        lines.append("model: the Bonamy-Mills model applies (a steady rolling flow, flat at the centre)")
-    print("\n".join(lines), file=stream)
-    print(json.dumps(summary, indent=2), file=stream)
+        lines.append(f"model: the Bonamy-Mills model applies (a steady rolling flow, flat at the centre, R/lambda ="
+                     f" {domain['R_over_lambda']:.3g} and H/R = {domain['H_over_R']:.3g}): every claim can be tested")
+    elif not prediction.warnings:
+        lines.append(f"model: a steady rolling flow, flat at the centre, but outside the model's domain for"
+                     f" {len(domain['claims_outside_domain'])} of its claims (domain: above)")
+    if as_json:
+        print(json.dumps(summary, indent=2), file=stream)
+    else:
+        print("\n".join(lines), file=stream)
     return summary
 
 
@@ -169,7 +223,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if getattr(args, "from_fill", None) is not None and args.fresh:
         parser.error("--fresh starts from step 0 and --from-fill from the fill's restart; give one of them")
     if args.command == "check":
-        check_scene(args.scene)
+        check_scene(args.scene, as_json=args.json)
     elif args.command == "advise":
         scene = load_scene(args.scene)
         quantities = [q.strip() for q in args.quantities.split(",") if q.strip()]
@@ -177,8 +231,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.strict and advice.extrapolated:
             raise AdviceError(f"{args.scene}: outside what the table measured ({advice.differences[0]});"
                               " drop --strict to be advised anyway")
-        print("\n".join([f"{args.scene}: advice from {args.table}", *advice.lines()]))
-        print(json.dumps(advice.to_dict(), indent=2))
+        if args.json:
+            print(json.dumps(advice.to_dict(), indent=2))
+        else:
+            print("\n".join([f"{args.scene}: advice from {args.table}", *advice.lines()]))
     elif args.command == "render":
         scene = load_scene(args.scene)
         path = render_deck(scene, args.output, dump_format=args.dump_format)

@@ -18,8 +18,8 @@ in ``docs/stability.md``), beyond which it will not:
   to tilt its bed to the first avalanche;
 - flags that hold in any regime: ``single_layer`` (a gap too narrow for two
   grains side by side), ``thin_bed`` (a bed only a few grains deep),
-  ``thick_layer`` (R not small against H), ``layer_within_lambda`` (R not
-  large against lambda), ``short_transient`` (the bed is still tilting when
+  ``thick_layer`` (R not small against H), ``layer_within_lambda`` (R under
+  lambda), ``short_transient`` (the bed is still tilting when
   the averaging starts), ``few_avalanches``, ``near_avalanching``
   (intermittent avalanches), ``fill_off_half``. Restitution 0.1-0.99 was
   measured to leave the bed rolling (theta 3 deg lower at 0.99), so it sets
@@ -27,6 +27,12 @@ in ``docs/stability.md``), beyond which it will not:
 
 The measured regime of a finished run, named the same way, is in
 ``diagnostics.json`` (:func:`dem_cases.diagnostics.measure_flow_regime`).
+
+R is the model's finite-lambda prediction (:mod:`dem_cases.domain`:
+R^2 + lambda R + lambda^2/2 = R_17^2 with R_17 Eq. 17's leading order), and
+the prediction says which claims of the model the scene cannot test at its
+R/lambda and H/R, and the Omega at this H and the H at this Omega, kept
+rolling, that would bring it to R/lambda >= 3 (:attr:`Prediction.domain`).
 
 The cost is the scene's particle count times its step count (from
 :func:`dem_cases.schedule.plan_schedule`) over the throughput measured on
@@ -42,6 +48,17 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dem_cases import physics
+from dem_cases.domain import (
+    R_OVER_LAMBDA_MIN,
+    SCALE_SEPARATION,
+    SCREENING_LENGTH,
+    SHEAR_RATE,
+    claims_outside,
+    increasing_root,
+    layer_thickness,
+    omega_reaching,
+    radius_reaching,
+)
 from dem_cases.schedule import Schedule, plan_schedule
 from dem_cases.spec import Scene
 
@@ -121,16 +138,7 @@ drums 2.5-4 d deep slipped (wall slip ratio 0.48-0.68, theta wandering by
 FILL_RANGE = (0.3, 0.7)
 """Fill fractions within which the bed is carried by the wall and flat at the centre (measured at H = 10 d)."""
 
-# --- the model's scales ---------------------------------------------------------------------
-
-SHEAR_RATE = 0.65
-"""gamma0 (sqrt(g/d)) used to predict R by Eq. 17: measured in the paper-scale drum (0.650, docs/benchmarks.md)."""
-
-SCREENING_LENGTH = 2.85
-"""lambda (d) against which R is compared: measured in the paper-scale drum (docs/benchmarks.md)."""
-
-SCALE_SEPARATION = 3.0
-"""H/R below which R is not small against H."""
+# --- the model's scales: SHEAR_RATE, SCREENING_LENGTH and SCALE_SEPARATION live in dem_cases.domain ----------
 
 # --- cost -------------------------------------------------------------------------------------
 
@@ -212,14 +220,21 @@ class Prediction:
     warnings: tuple[str, ...] = ()
     """One line per reason the model does not apply: the regime if it is not rolling, then each flag."""
     numbers: dict = field(default_factory=dict)
+    domain: dict = field(default_factory=dict)
+    """The claims the scene cannot test at its R/lambda and H/R, and what would bring it to R/lambda >= 3:
+    ``R_over_lambda``, ``H_over_R``, their minima, ``claims_outside_domain`` (claim ids),
+    ``claims_outside_domain_why`` (id: reason), ``domain_omega_min`` (the smallest Omega at this H, kept
+    rolling, with R/lambda >= 3; None if none), ``domain_H_min`` (the smallest H at this Omega, the same), and
+    a ``..._reason`` for each."""
 
     @property
     def model_applies(self) -> bool:
-        return not self.warnings
+        """No warning, and every claim of the model testable at the scene's R/lambda and H/R."""
+        return not self.warnings and not self.domain.get("claims_outside_domain")
 
     def to_dict(self) -> dict:
         return {"regime": self.regime, "reason": self.reason, "flags": list(self.flags),
-                "warnings": list(self.warnings), "numbers": self.numbers}
+                "warnings": list(self.warnings), "numbers": self.numbers, "domain": self.domain}
 
 
 def avalanching_omega(radius: float) -> float:
@@ -246,21 +261,6 @@ def avalanching_omega(radius: float) -> float:
     return w_large * h_large / radius
 
 
-def flowing_layer_thickness(omega: float, radius: float, shear_rate: float = SHEAR_RATE) -> float:
-    r"""R of Eq. 17 of Bonamy & Mills, :math:`R = H (4 \Omega / 3 \dot\gamma_0)^{1/2}` (d).
-
-    The model's own function is :func:`model.equations.flowing_layer_thickness`;
-    ``dem_cases`` may not import ``model``, so the one line is repeated here
-    to size the layer before a run.
-
-    Examples
-    --------
-    >>> round(flowing_layer_thickness(0.03, 10.0), 3)
-    2.481
-    """
-    return radius * math.sqrt(4.0 * omega / (3.0 * shear_rate))
-
-
 def scene_numbers(scene: Scene, schedule: Schedule | None = None) -> dict:
     """The dimensionless numbers that decide a scene's regime.
 
@@ -273,8 +273,10 @@ def scene_numbers(scene: Scene, schedule: Schedule | None = None) -> dict:
         in the averaging), ``revolutions`` (the whole rotating run),
         ``grains_across_drum`` (2H), ``bed_depth`` (the level bed's depth at the
         drum centre, d), ``layers_across_gap`` (W), ``flowing_layer_thickness``
-        (R of Eq. 17 with :data:`SHEAR_RATE`), ``radius_over_layer`` (H/R),
-        ``layer_over_lambda`` (R over :data:`SCREENING_LENGTH`), ``particles``,
+        (the finite-lambda R of :func:`dem_cases.domain.layer_thickness`, with
+        :data:`SHEAR_RATE` and :data:`SCREENING_LENGTH`; None when Eq. 17 fills
+        the drum), ``flowing_layer_thickness_eq17`` (Eq. 17's leading order
+        R_17), ``radius_over_layer`` (H/R), ``layer_over_lambda`` (R/lambda), ``particles``,
         ``restitution``, ``fill_fraction``, and the time step as fractions of
         the Rayleigh and Hertz times.
     """
@@ -283,7 +285,7 @@ def scene_numbers(scene: Scene, schedule: Schedule | None = None) -> dict:
     unit = physics.time_unit_si(scene.grains.diameter_m)
     dt = schedule.timestep_si / unit
     transient, average = schedule.transient * dt, schedule.average * dt
-    layer = flowing_layer_thickness(drum.omega, drum.radius)
+    layer = layer_thickness(drum.omega, drum.radius)
     times = scene.contact_times
     return {
         "froude": drum.omega**2 * drum.radius,
@@ -296,9 +298,10 @@ def scene_numbers(scene: Scene, schedule: Schedule | None = None) -> dict:
         "grains_across_drum": 2.0 * drum.radius,
         "bed_depth": drum.radius * (1.0 + physics.surface_height(drum.fill_fraction)),
         "layers_across_gap": drum.thickness,
-        "flowing_layer_thickness": layer,
-        "radius_over_layer": drum.radius / layer,
-        "layer_over_lambda": layer / SCREENING_LENGTH,
+        "flowing_layer_thickness": layer.R,
+        "flowing_layer_thickness_eq17": layer.R_17,
+        "radius_over_layer": layer.H_over_R,
+        "layer_over_lambda": layer.R_over_lambda,
         "particles": schedule.insertion.particle_count,
         "restitution": scene.grains.restitution,
         "fill_fraction": drum.fill_fraction,
@@ -340,6 +343,8 @@ def _regime(n: dict) -> tuple[str, str]:
                             " on the wall")
 
 
+_FINITE_LAMBDA = "R^2 + lambda R + lambda^2/2 = R_17^2"
+
 _REGIME_WARNINGS = {
     "static": "the bed will not flow, so there is no surface flow to fit",
     "avalanching": "the flow is a train of discrete avalanches, not the steady flow the model describes",
@@ -362,11 +367,19 @@ def _flags(n: dict, regime: str) -> list[tuple[str, str]]:
         flag("thin_bed", f"the bed is {n['bed_depth']:.3g} d deep at the drum centre (< {THIN_BED_DEPTH:g} d): it"
                          " slides on the drum wall instead of turning with it (measured)")
     if regime in ("rolling", "cascading"):
-        if n["radius_over_layer"] < SCALE_SEPARATION:
+        R, R_17 = n["flowing_layer_thickness"], n["flowing_layer_thickness_eq17"]
+        if R is None:
+            flag("thick_layer", f"Eq. 17 gives R_17 >= H = {n['radius']:g} d: no flowing layer thinner than the"
+                                " drum; the model needs R << H")
+        elif R and n["radius_over_layer"] < SCALE_SEPARATION:
             flag("thick_layer", f"H/R = {n['radius_over_layer']:.2g} < {SCALE_SEPARATION:g}"
-                                f" (R = {n['flowing_layer_thickness']:.2g} d by Eq. 17): the model needs R << H")
-        if n["layer_over_lambda"] < 1.0:
-            flag("layer_within_lambda", f"R = {n['flowing_layer_thickness']:.2g} d (Eq. 17) is under"
+                                f" (R = {R:.2g} d, {_FINITE_LAMBDA}): the model needs R << H")
+        if R is not None and R == 0.0:
+            flag("layer_within_lambda", f"R_17 = {R_17:.2g} d (Eq. 17) is under lambda/sqrt(2) ="
+                                        f" {SCREENING_LENGTH / math.sqrt(2.0):.3g} d: the creep alone carries the"
+                                        " flux, with no flowing layer above it; the model needs R >> lambda")
+        elif R is not None and n["layer_over_lambda"] < 1.0:
+            flag("layer_within_lambda", f"R = {R:.2g} d ({_FINITE_LAMBDA}, R_17 = {R_17:.2g} d by Eq. 17) is under"
                                         f" lambda = {SCREENING_LENGTH:g} d: the model needs R >> lambda")
         if n["rotation_before_average_rad"] < FIRST_AVALANCHE_ANGLE:
             flag("short_transient", f"the drum turns {n['rotation_before_average_rad']:.2g} rad before the averaging"
@@ -383,6 +396,66 @@ def _flags(n: dict, regime: str) -> list[tuple[str, str]]:
         flag("fill_off_half", f"fill fraction {n['fill_fraction']:g} outside {low:g}-{high:g}: the bed slides on the"
                               " wall (below) or its surface bends at the centre (above)")
     return flags
+
+
+def _domain_omega(H: float) -> tuple[float | None, str]:
+    """The smallest Omega at radius `H`, steady and rolling, whose finite-lambda R reaches R/lambda >= 3, and why."""
+    omega = omega_reaching(H)
+    if omega is None:
+        return None, (f"at H = {H:g} d, no Omega (even a layer as thick as the drum has R/lambda <"
+                      f" {R_OVER_LAMBDA_MIN:g})")
+    steady = NEAR_AVALANCHING_FACTOR * avalanching_omega(H)
+    least = max(omega, steady)
+    froude = least**2 * H
+    if froude >= FROUDE_CASCADING:
+        return None, (f"at H = {H:g} d, no rolling Omega (Omega >= {least:.3g} would, at a Froude number"
+                      f" {froude:.3g} >= {FROUDE_CASCADING:g}: cascading)")
+    why = f"at H = {H:g} d, Omega >= {least:.3g} (Froude number {froude:.3g}, rolling"
+    if least > omega:
+        why += (f"; R/lambda = {R_OVER_LAMBDA_MIN:g} from Omega = {omega:.3g}, but steady rolling only from"
+                f" {NEAR_AVALANCHING_FACTOR:g} times the avalanching boundary {avalanching_omega(H):.2g}")
+    return least, why + ")"
+
+
+def _domain_radius(omega: float) -> tuple[float | None, str]:
+    """The smallest H at rate `omega`, steady and rolling, whose finite-lambda R reaches R/lambda >= 3, and why."""
+    H = radius_reaching(omega)
+    if H is not None and omega < NEAR_AVALANCHING_FACTOR * avalanching_omega(H):
+        # the avalanching boundary falls with H: a larger drum rolls steadily
+        H = increasing_root(lambda h: omega - NEAR_AVALANCHING_FACTOR * avalanching_omega(h), H, 1e12)
+    if H is None:
+        why = "Eq. 17's layer fills any drum" if omega >= 0.75 * SHEAR_RATE else "none up to 1e12 d"
+        return None, f"at Omega = {omega:.3g}, no H ({why})"
+    froude = omega**2 * H
+    if froude >= FROUDE_CASCADING:
+        return None, (f"at Omega = {omega:.3g}, no rolling drum (H >= {H:.3g} d would, at a Froude number"
+                      f" {froude:.3g} >= {FROUDE_CASCADING:g}: cascading)")
+    return H, f"at Omega = {omega:.3g}, H >= {H:.3g} d (Froude number {froude:.3g}, rolling)"
+
+
+def scene_domain(omega: float, H: float) -> dict:
+    """The claims a drum of radius `H` (d) turning at `omega` cannot test, and what would bring it in.
+
+    Examples
+    --------
+    A 30 d drum at Omega = 0.015 has R/lambda = 1.28, and needs H >= 57 d to reach 3
+    (Omega = 0.055 would, but its Froude number 0.091 is past rolling):
+
+    >>> d = scene_domain(0.015, 30.0)
+    >>> round(d["R_over_lambda"], 2), d["domain_omega_min"], round(d["domain_H_min"], 1)
+    (1.28, None, 57.4)
+    """
+    layer = layer_thickness(omega, H)
+    outside = claims_outside(layer)
+    omega_min, omega_why = _domain_omega(H)
+    H_min, H_why = _domain_radius(omega)
+    return {
+        "R_over_lambda": layer.R_over_lambda, "H_over_R": layer.H_over_R,
+        "R_over_lambda_min": R_OVER_LAMBDA_MIN, "H_over_R_min": SCALE_SEPARATION,
+        "claims_outside_domain": list(outside), "claims_outside_domain_why": outside,
+        "domain_omega_min": omega_min, "domain_omega_min_reason": omega_why,
+        "domain_H_min": H_min, "domain_H_min_reason": H_why,
+    }
 
 
 def predict_regime(scene: Scene, schedule: Schedule | None = None) -> Prediction:
@@ -413,4 +486,5 @@ def predict_regime(scene: Scene, schedule: Schedule | None = None) -> Prediction
         warnings.append(f"{regime}: {_REGIME_WARNINGS[regime]} ({reason})")
     warnings += [f"{name}: {text}" for name, text in flags]
     return Prediction(regime=regime, reason=reason, flags=tuple(name for name, _ in flags),
-                      warnings=tuple(warnings), numbers=numbers)
+                      warnings=tuple(warnings), numbers=numbers,
+                      domain=scene_domain(numbers["omega"], numbers["radius"]))

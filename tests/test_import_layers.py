@@ -13,6 +13,7 @@ REPO = Path(__file__).resolve().parents[1]
 PACKAGES = ("drumflow", "drumflow_base", "dem_cases", "postproc", "model")
 LINT = Path(sys.executable).with_name("lint-imports")
 LAYERS = "drumflow.report > drumflow.campaign > dem_cases, postproc, model > drumflow_base"
+DEM_CASES_ALONE = "dem_cases imports neither postproc nor model, but dem_cases.domain imports model.equations"
 
 
 def _lint(root: Path) -> subprocess.CompletedProcess:
@@ -31,7 +32,10 @@ def test_the_layers_are_kept():
     ("drumflow_base/io.py", "import model", LAYERS),  # the ground importing physics
     ("drumflow/campaign/cost.py", "import drumflow.report.html", LAYERS),  # campaign importing the report
     ("model/paper.py", "import postproc", "model imports neither dem_cases nor postproc"),
-    ("dem_cases/logs.py", "import model", "dem_cases imports neither postproc nor model"),
+    ("dem_cases/logs.py", "import model", DEM_CASES_ALONE),
+    ("dem_cases/regimes.py", "import model.equations", DEM_CASES_ALONE),  # only dem_cases.domain may
+    ("dem_cases/domain.py", "import model.fitting", DEM_CASES_ALONE),  # and only model.equations
+    ("dem_cases/domain.py", "import postproc", DEM_CASES_ALONE),
     ("dem_cases/physics.py", "import dem_cases.spec", "dem_cases.physics takes numbers and imports no scene"),
 ])
 def test_an_arrow_running_back_up_is_caught(tmp_path, module, line, broken):
@@ -42,4 +46,5 @@ def test_an_arrow_running_back_up_is_caught(tmp_path, module, line, broken):
     target.write_text(target.read_text() + f"\n{line}  # noqa: E402\n")
     result = _lint(tmp_path)
     assert result.returncode != 0
-    assert re.search(re.escape(broken) + r"\s*BROKEN", result.stdout), result.stdout
+    name = r"\s+".join(re.escape(word) for word in broken.split())  # the report wraps long names
+    assert re.search(name + r"\s*BROKEN", result.stdout), result.stdout

@@ -135,7 +135,9 @@ def test_a_scene_unlike_the_measured_drum_is_advised_with_each_difference_said(d
     assert main(["advise", str(path), "--tolerance", "0.05", "--table", str(table)]) == 0
     out = capsys.readouterr().out
     assert "outside what was measured: drum.omega = 0.025" in out
-    summary = json.loads(out[out.index("{"):])
+    assert "{" not in out  # the JSON only with --json
+    assert main(["advise", str(path), "--tolerance", "0.05", "--table", str(table), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
     assert summary["extrapolated"] is True and summary["overrides"] == {"numerics.timestep_fraction": 0.12}
 
 

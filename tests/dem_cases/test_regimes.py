@@ -9,8 +9,8 @@ import pytest
 import yaml
 from numpy.testing import assert_allclose
 
-from dem_cases import physics, regimes
-from dem_cases.regimes import estimate_cost, flowing_layer_thickness, predict_regime, scene_numbers, throughput
+from dem_cases import domain, physics, regimes
+from dem_cases.regimes import estimate_cost, predict_regime, scene_numbers, throughput
 from dem_cases.spec import builtin_scene, parse_scene
 
 RESULTS = Path(__file__).resolve().parents[2] / "benchmarks" / "results"
@@ -30,23 +30,43 @@ def default_data():
     return yaml.safe_load(builtin_scene("default").read_text().replace("5.0e6", "5.0e+6"))
 
 
-def test_the_default_drum_rolls_with_the_model_applying(default_data):
+def test_the_default_drum_rolls_without_a_flag_but_outside_the_model_s_domain(default_data):
     prediction = predict_regime(parse_scene(default_data))
     assert prediction.regime == "rolling"
-    assert prediction.flags == () and prediction.model_applies
+    assert prediction.flags == () and prediction.warnings == ()
     # Fr = 0.025^2 * 20
     assert_allclose(prediction.numbers["froude"], 0.0125, rtol=1e-12)
-    # R = 20 (4 * 0.025 / (3 * 0.65))^(1/2)
-    assert_allclose(prediction.numbers["flowing_layer_thickness"], 20 * math.sqrt(0.1 / 1.95), rtol=1e-12)
+    # R_17 = 20 (4 * 0.025 / (3 * 0.65))^(1/2) = 4.53 d; R = (-lambda + (4 R_17^2 - lambda^2)^(1/2)) / 2 = 2.87 d
+    r17 = 20 * math.sqrt(0.1 / 1.95)
+    assert_allclose(prediction.numbers["flowing_layer_thickness_eq17"], r17, rtol=1e-12)
+    assert_allclose(prediction.numbers["flowing_layer_thickness"], (-2.85 + math.sqrt(4 * r17**2 - 2.85**2)) / 2,
+                    rtol=1e-12)
+    # R/lambda = 1.008 < 3: seven claims cannot be tested, so the model is not said to apply
+    assert_allclose(prediction.numbers["layer_over_lambda"], 1.00845, rtol=1e-5)
+    assert len(prediction.domain["claims_outside_domain"]) == 7
+    assert not prediction.model_applies
 
 
 def test_the_smoke_drum_rolls_but_its_layer_is_within_lambda(smoke_data):
     prediction = predict_regime(parse_scene(smoke_data))
     assert prediction.regime == "rolling"
-    # R = 10 (0.12 / 1.95)^(1/2) = 2.48 d, under lambda = 2.85 d
+    # R_17 = 10 (0.12 / 1.95)^(1/2) = 2.48 d; R = (-2.85 + (4 R_17^2 - 2.85^2)^(1/2)) / 2 = 0.61 d, under lambda
     assert prediction.flags == ("layer_within_lambda",)
     assert not prediction.model_applies
-    assert prediction.warnings[0].startswith("layer_within_lambda: R = 2.5 d")
+    assert prediction.warnings[0].startswith("layer_within_lambda: R = 0.61 d (R^2 + lambda R + lambda^2/2 = R_17^2,"
+                                             " R_17 = 2.5 d by Eq. 17)")
+
+
+def test_a_layer_the_creep_alone_carries_is_within_lambda(smoke_data):
+    # H = 10 d, Omega = 0.015: R_17 = 10 (0.06 / 1.95)^(1/2) = 1.75 d < lambda / 2^(1/2) = 2.02 d: R = 0
+    smoke_data["phases"]["transient"] = {"seconds": 2.0}
+    prediction = predict_regime(_scene(smoke_data, drum__omega=0.015))
+    assert prediction.numbers["flowing_layer_thickness"] == 0.0
+    assert prediction.numbers["radius_over_layer"] is None
+    assert "layer_within_lambda" in prediction.flags
+    assert any(w.startswith("layer_within_lambda: R_17 = 1.8 d (Eq. 17) is under lambda/sqrt(2) = 2.02 d: the creep"
+                            " alone carries the flux") for w in prediction.warnings), prediction.warnings
+    assert "R_scaling" in prediction.domain["claims_outside_domain"]
 
 
 def test_omega_3_centrifuges(default_data):
@@ -205,8 +225,16 @@ def test_a_fill_far_from_half_is_flagged(default_data, fill, flagged):
 
 
 def test_eq_17_scales_with_h_and_the_root_of_omega():
-    assert_allclose(flowing_layer_thickness(0.004, 75.0), 75 * math.sqrt(4 * 0.004 / (3 * 0.65)), rtol=1e-12)
-    assert_allclose(flowing_layer_thickness(0.04, 75.0) / flowing_layer_thickness(0.01, 75.0), 2.0, rtol=1e-12)
+    def r17(omega, H=75.0):
+        return domain.layer_thickness(omega, H).R_17
+
+    assert_allclose(r17(0.004), 75 * math.sqrt(4 * 0.004 / (3 * 0.65)), rtol=1e-12)
+    assert_allclose(r17(0.012) / r17(0.003), 2.0, rtol=1e-12)
+    assert_allclose(r17(0.01, 60.0) / r17(0.01, 30.0), 2.0, rtol=1e-12)
+
+
+def test_there_is_one_eq_17_the_model_s():
+    assert not hasattr(regimes, "flowing_layer_thickness")
 
 
 def test_the_scene_numbers_of_the_smoke_drum(smoke_data):

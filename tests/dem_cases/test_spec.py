@@ -1,5 +1,6 @@
 """Scene validation: every bad input gives one line naming the field, exit 2, nothing written."""
 
+import json
 import math
 import subprocess
 import sys
@@ -208,7 +209,10 @@ def test_cli_bad_flags_exit_2_with_one_line(args):
 def test_cli_check_prints_summary():
     result = run_cli("check", builtin_scene("smoke"))
     assert result.returncode == 0
-    assert "valid scene" in result.stdout and "particle_count" in result.stdout
+    assert "valid scene" in result.stdout and "particle_count" not in result.stdout
+    result = run_cli("check", builtin_scene("smoke"), "--json")
+    assert result.returncode == 0
+    assert json.loads(result.stdout)["particle_count"] == 346
 
 
 def test_a_scene_derives_its_contact_times_from_its_grains():
