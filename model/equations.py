@@ -658,7 +658,7 @@ def finite_lambda_thickness(R_17, lam):
     .. math::
 
         R^2 + \lambda R + \lambda^2/2 = R_{17}^2, \qquad
-        R = rac{-\lambda + \sqrt{4 R_{17}^2 - \lambda^2}}{2},
+        R = \frac{-\lambda + \sqrt{4 R_{17}^2 - \lambda^2}}{2},
 
     which tends to R_17 - lambda/2 for R_17 >> lambda.
 

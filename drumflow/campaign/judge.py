@@ -308,13 +308,18 @@ def _preconditions(case: dict, record: dict, shapes: dict, settings: Settings) -
     if not rolling:
         rolling_reason += "; the model describes a steady rolling flow with a flat surface"
     ratios = {"H_over_R": shapes.get("H_over_R"), "R_over_lambda": shapes.get("R_over_lambda")}
-    separated = (ratios["H_over_R"] is not None and ratios["H_over_R"] >= settings.H_over_R_min
-                 and ratios["R_over_lambda"] is not None and ratios["R_over_lambda"] >= settings.R_over_lambda_min)
     if ratios["H_over_R"] is None:
-        separation_reason = "no fitted R and lambda"
+        separated, separation_reason = False, "no fitted R"
     else:
-        separation_reason = (f"H/R = {ratios['H_over_R']:.3g} (need >= {settings.H_over_R_min:g}), R/lambda ="
-                             f" {ratios['R_over_lambda']:.3g} (need >= {settings.R_over_lambda_min:g})")
+        separated = ratios["H_over_R"] >= settings.H_over_R_min
+        separation_reason = f"H/R = {ratios['H_over_R']:.3g} (need >= {settings.H_over_R_min:g}, H >> R as Eq. 17 assumes)"
+    if ratios["R_over_lambda"] is None:
+        in_domain, domain_reason = False, "no fitted R and lambda"
+    else:
+        in_domain = ratios["R_over_lambda"] >= settings.R_over_lambda_min
+        domain_reason = (f"R/lambda = {ratios['R_over_lambda']:.3g} (need >= {settings.R_over_lambda_min:g}:"
+                         f" lambda << R, where the dropped e^(-R/lambda) terms are"
+                         f" {100 * math.exp(-settings.R_over_lambda_min):.0f}% or less)")
     steady = case.get("steady")
     drum_term = None
     if fit.get("gamma0") and fit.get("R"):
@@ -326,6 +331,7 @@ def _preconditions(case: dict, record: dict, shapes: dict, settings: Settings) -
                                 else ("steady window found" if steady else "steadiness not recorded in the sidecar")),
         "rolling": _precondition(rolling, rolling_reason, froude=froude, regime=measured or regime),
         "scale_separation": _precondition(separated, separation_reason, **ratios),
+        "in_domain": _precondition(in_domain, domain_reason, **ratios),
         "drum_term": _precondition(True, "Eq. 16's drum term changes the layer's velocity by Omega R / (2 H gamma0) ="
                                          f" {drum_term:.2g} of gamma0 R: left out" if drum_term is not None
                                    else "no fit", ratio=drum_term),
@@ -368,7 +374,8 @@ def prepare_case(row: Mapping, *, wall_margin: float, settings: Settings) -> dic
     return case
 
 
-SPREAD_MEASURES = ("layer_curvature", "creep_curvature", "creep_length_ratio", "layer_slope", "temperature_log_span")
+SPREAD_MEASURES = ("layer_curvature", "creep_curvature", "creep_stretch", "creep_length_ratio", "creep_over_layer_lambda",
+                   "layer_slope", "layer_lambda", "temperature_log_span")
 """The shape measurements whose spread over a case's analysis variants joins their systematic error."""
 
 
@@ -404,7 +411,9 @@ def _add_analysis_spread(case: dict, variants: Sequence[str], *, form: str, kwar
                                                                         for v in seen]))
     nu = shapes.get("nu")
     if nu is not None:
-        for key in ("transition_over_lambda", "bed_minus_nu_c"):
+        for key in ("transition_over_lambda", "layer_over_bed", "bed_minus_nu_c"):
+            if nu.get(key) is None:
+                continue
             others = [((v["shapes"].get("nu") or {}).get(key) or {}).get("value") for v in seen]
             _widen(nu[key], _half_spread([nu[key]["value"], *others]))
     if case.get("theta_deg") is not None and case.get("theta_err_deg") is not None:

@@ -26,8 +26,9 @@ from drumflow.campaign.judge import write_case_table
 from drumflow_base.io import atomic_open
 from drumflow_base.profile_table import PROFILE_COLUMNS
 from model import velocity_profile
+from model.equations import finite_lambda_thickness
 
-__all__ = ["COVERAGE_MEASURES", "Truth", "interval_coverage", "write_synthetic_campaign"]
+__all__ = ["COVERAGE_MEASURES", "COVERAGE_TRUTH", "Truth", "interval_coverage", "write_synthetic_campaign"]
 
 
 @dataclass(frozen=True)
@@ -53,6 +54,21 @@ class Truth:
         (1/2: Eq. 17).
     temperature_log_span : float
         ln(T_top / T_bottom) across the layer (0: constant).
+    R_order : {"finite", "leading"}
+        R from the model's flux condition at finite lambda, R^2 + lambda R +
+        lambda^2/2 = R_17^2 (the model's truth), or Eq. 17's leading order R = R_17.
+    layer_shear_fall : float
+        Relative fall of the shear rate from -R up to the surface (0: a linear layer;
+        0.5: it falls by half).
+    creep_form : {"exponential", "gaussian"}
+        The creep below -R: Eq. 11's exponential of decay length lambda/2, or a
+        Gaussian exp(-((z + R)/w)^2) with w = 3 lambda / sqrt(6), as deep at -R - 3 lambda.
+    bed_packing : float
+        The bed's plateau of the volume fraction (0.64, nu_c*; 0.519 for two
+        close-packed monolayers in a 2.33 d gap); the layer's is nu_l*/nu_c* of it.
+    seed_scatter : float
+        Relative standard deviation of gamma0 between cases (a seed component
+        of the noise, drawn once per case; 0: none).
     relative_error, floor : float
         Error of v: relative_error * v + floor (sqrt(g d)), and the noise drawn from it; the
         volume fraction's error is max(0.002, relative_error / 5), the temperature's relative
@@ -70,6 +86,11 @@ class Truth:
     theta_alpha: float = 1.0
     R_omega_exponent: float = 0.5
     temperature_log_span: float = 0.0
+    R_order: str = "finite"
+    layer_shear_fall: float = 0.0
+    creep_form: str = "exponential"
+    bed_packing: float = 0.64
+    seed_scatter: float = 0.0
     relative_error: float = 0.02
     floor: float = 2e-4
     theta_err_deg: float | None = 0.2
@@ -81,9 +102,25 @@ def _case_values(truth: Truth, omega: float, H: float, omegas) -> dict:
     gamma0 = truth.gamma0 * (1.0 + rise)
     omega0 = 0.02
     R = H * math.sqrt(4.0 * omega0 / (3.0 * truth.gamma0)) * (omega / omega0) ** truth.R_omega_exponent
+    if truth.R_order == "finite":
+        R = finite_lambda_thickness(R, truth.lam)
     p_eff = truth.p * omega0 ** (1.0 - truth.theta_alpha)
     theta = truth.phi_M_deg + math.degrees(p_eff * omega**truth.theta_alpha)
     return {"gamma0": gamma0, "R": R, "theta_deg": theta}
+
+
+def _velocity(z, truth: Truth, gamma0: float, R: float):
+    """The synthetic profile: the model's, or one departing from it in the layer or the creep."""
+    v = velocity_profile(z, gamma0=gamma0, lam=truth.lam, R=R, form=truth.form)
+    lam = truth.lam
+    if truth.layer_shear_fall:
+        s = np.clip(z + R, 0.0, None)
+        layer = gamma0 * (0.5 * lam + s - truth.layer_shear_fall * s**2 / (2.0 * R))
+        v = np.where(z >= -R, layer, v)
+    if truth.creep_form == "gaussian":
+        w = 3.0 * lam / math.sqrt(6.0)
+        v = np.where(z < -R, 0.5 * gamma0 * lam * np.exp(-(((z + R) / w) ** 2)), v)
+    return v
 
 
 def write_synthetic_campaign(folder, cases, truth: Truth = Truth(), seed: int = 0) -> Path:
@@ -108,12 +145,15 @@ def write_synthetic_campaign(folder, cases, truth: Truth = Truth(), seed: int = 
         values = _case_values(truth, omega, H, omegas)
         z = np.arange(-H + 0.25, 0.75, 0.5)
         zc = np.minimum(z, 0.0)
-        v = velocity_profile(zc, gamma0=values["gamma0"], lam=truth.lam, R=values["R"], form=truth.form)
+        if truth.seed_scatter:
+            values["gamma0"] *= 1.0 + truth.seed_scatter * float(rng.standard_normal())
+        v = _velocity(zc, truth, values["gamma0"], values["R"])
         v = np.where(z > 0.0, v[z <= 0.0].max() if np.any(z <= 0.0) else 0.0, v)
         err = truth.relative_error * np.abs(v) + truth.floor
         v_noisy = v + err * rng.standard_normal(z.size)
         R, lam = values["R"], truth.lam
-        nu = np.where(zc >= -R, 0.55, 0.64 - (0.64 - 0.55) * np.exp((zc + R) / lam))
+        bed, layer = truth.bed_packing, truth.bed_packing * 0.55 / 0.64
+        nu = np.where(zc >= -R, layer, bed - (bed - layer) * np.exp((zc + R) / lam))
         nu_err = np.full(z.size, max(0.002, 0.2 * truth.relative_error))
         nu_noisy = nu + nu_err * rng.standard_normal(z.size)
         T = 1e-3 * np.exp(truth.temperature_log_span * np.clip(zc + R, 0.0, None) / R)
@@ -134,7 +174,7 @@ def write_synthetic_campaign(folder, cases, truth: Truth = Truth(), seed: int = 
                 handle.write(",".join(repr(float(table[c][i])) for c in columns) + "\n")
         theta_err = truth.theta_err_deg if case.get("theta_err", True) else None
         theta = values["theta_deg"] + (theta_err or 0.0) * float(rng.standard_normal())
-        sidecar = {"omega": omega, "drum_radius": H, "theta_deg": theta, "theta_err_deg": theta_err,
+        sidecar = {"omega": omega, "drum_radius": H, "drum_thickness": case.get("W", 2.33), "theta_deg": theta, "theta_err_deg": theta_err,
                    "noise_floor": truth.floor, "steady": True, "steady_reason": None, "truth": values}
         (sub / "profiles.json").write_text(json.dumps(sidecar))
         rows.append({"case": name, "profiles": f"{name}/profiles.csv", "omega": omega, "H": H,
@@ -145,23 +185,31 @@ def write_synthetic_campaign(folder, cases, truth: Truth = Truth(), seed: int = 
     return path
 
 
-COVERAGE_MEASURES = {"layer_curvature": 0.0, "creep_curvature": 0.0, "creep_length_ratio": 1.0, "layer_slope": None}
+COVERAGE_MEASURES = {"layer_curvature": 0.0, "creep_curvature": 0.0, "creep_stretch": 1.0, "creep_length_ratio": 1.0,
+                     "creep_over_layer_lambda": 1.0, "layer_slope": None}
+"""The per-case measures whose intervals :func:`interval_coverage` checks, with their truth (None: gamma0)."""
+
+COVERAGE_TRUTH = Truth(gamma0=0.63, lam=2.8)
+"""The paper's drum inside the model's domain, where every measure of :data:`COVERAGE_MEASURES` is made."""
 
 
-def interval_coverage(n: int, truth: Truth = Truth(), seed0: int = 0) -> pd.DataFrame:
+def interval_coverage(n: int, truth: Truth = COVERAGE_TRUTH, seed0: int = 0,
+                      case: dict | None = None) -> pd.DataFrame:
     """How often the per-case 95% intervals of the judge cover the truth, over `n` model-true synthetic cases.
 
-    One row per measure of :data:`COVERAGE_MEASURES` (truth: 0 for the curvatures, 1 for the creep
-    length over lambda/2, the true gamma0 for the layer slope): cases measured, the fraction covered
-    at 68% and 95%, and the median 95% half-width.
+    One row per measure of :data:`COVERAGE_MEASURES` (truth: 0 for the curvatures, 1 for beta and the
+    creep lengths, the true gamma0 for the layer slope): cases measured, the fraction covered at 68%
+    and 95%, and the median 95% half-width. `case` defaults to the paper's drum at Omega = 0.014
+    (R/lambda about 4).
     """
+    case = case or {"omega": 0.014, "H": 75.0}
     hits = {name: [] for name in COVERAGE_MEASURES}
     for i in range(n):
         with tempfile.TemporaryDirectory(prefix="drumflow-coverage-") as tmp:
-            path = write_synthetic_campaign(Path(tmp), [{"omega": 0.02, "H": 20.0}], truth, seed=seed0 + i)
-            case = judge.prepare_case(judge.read_case_table(path)[0], wall_margin=1.5, settings=judge.Settings())
+            path = write_synthetic_campaign(Path(tmp), [case], truth, seed=seed0 + i)
+            prepared = judge.prepare_case(judge.read_case_table(path)[0], wall_margin=1.5, settings=judge.Settings())
         for name, target in COVERAGE_MEASURES.items():
-            item = case["shapes"].get(name)
+            item = prepared["shapes"].get(name)
             if item is None:
                 continue
             target = truth.gamma0 if target is None else target

@@ -26,15 +26,16 @@ from scipy.optimize import least_squares
 
 from dem_cases.regimes import FROUDE_CASCADING, FROUDE_CATARACTING
 from drumflow.campaign.errors import CampaignError
+from drumflow.campaign.shapes import NU_C, NU_L
 from drumflow.campaign.statistics import (
     Estimate,
     birge_scale,
     chi2_pvalue,
-    decide_factor,
     verdict_from_interval,
-    weighted_mean,
     weighted_polynomial,
 )
+from drumflow_base.stats import power_factor, random_effects_mean
+from model.equations import finite_lambda_thickness
 
 __all__ = ["CLAIMS", "VERDICT_COLUMNS", "Claim", "Settings", "judge_claims"]
 
@@ -52,11 +53,15 @@ class Settings:
     """
 
     creep_curvature: float = 0.3
-    """Relative change of the creep's decay rate across the decades fitted."""
+    """Relative change of the creep's decay rate across the decades fitted (reported beside creep_stretch)."""
+    creep_stretch: float = 0.25
+    """|beta - 1| of the stretched exponential exp(-(d/l)^beta) fitted to the creep: excludes a Gaussian (beta = 2)
+    and a stretched exponential of beta 0.75 or less."""
     creep_length: float = 0.15
-    """Relative deviation of the creep decay length from lambda/2."""
+    """Relative deviation of the creep decay length from half the layer's lambda (v(-R) = gamma0 lambda / 2)."""
     layer_curvature: float = 0.2
-    """Relative change of the layer's shear rate across the layer."""
+    """Relative change of the layer's shear rate across [-R + lambda/2, -lambda/2]: excludes a shear rate that
+    falls by half across the layer (Bagnold's shear ~ depth^(1/2) changes it by more than that)."""
     gamma0_change: float = 0.1
     """Relative change of gamma0 over the range of R, theta or restitution the campaign spans."""
     eq14_exponent: float = 0.25
@@ -70,7 +75,9 @@ class Settings:
     nu_transition: float = 0.5
     """Relative deviation of the volume fraction's transition length from lambda."""
     nu_bed: float = 0.04
-    """Deviation of the bed's volume fraction from nu_c* = 0.64."""
+    """Deviation of the bed's volume fraction from that of a static bed in the same confinement (reported only)."""
+    nu_ratio: float = 0.06
+    """Deviation of the layer-to-bed ratio of the volume fraction from nu_l* / nu_c* = 0.55 / 0.64."""
     temperature_log_span: float = math.log(2.0)
     """|ln(T_top / T_bottom)| across the flowing layer: a factor 2."""
     surface_shear_delta_aic: float = 4.0
@@ -84,8 +91,11 @@ class Settings:
     """Omega^2 H from which grains fly across the drum (dem_cases.regimes, measured): cataracting."""
     H_over_R_min: float = 3.0
     """H >> R, as Eq. 17 assumes."""
-    R_over_lambda_min: float = 1.0
-    """R >> lambda, as Eq. 11 assumes."""
+    R_over_lambda_min: float = 3.0
+    """lambda << R, as Eqs. 9-12 assume: from R/lambda = 3 the dropped e^(-R/lambda) terms are 5%."""
+    seed_scatter_ratio: float = 1.45
+    """Seed-to-seed scatter of a case's gamma0 over its claimed error, measured on 133 runs of the default drum
+    (benchmarks/results/seed_coverage.json); widens per-case errors when too few cases pool to estimate it."""
 
     @classmethod
     def from_config(cls, block: Mapping | None) -> "Settings":
@@ -147,14 +157,21 @@ def _estimate(d: dict | None) -> Estimate | None:
     return Estimate(float(d["value"]), float(d["stat_err"]), float(d.get("sys_err", 0.0)))
 
 
-def _combine(estimates: list[Estimate]) -> tuple[Estimate, float, int]:
-    """Weighted mean of per-case estimates: statistics Birge-scaled over the cases, systematics not averaged down."""
-    est, chi2, dof = weighted_mean([e.value for e in estimates], [e.err for e in estimates])
-    w = np.array([1.0 / e.err**2 for e in estimates])
-    stat = np.array([e.stat_err for e in estimates])
-    sys_err = float(np.sum(w * np.array([e.sys_err for e in estimates])) / np.sum(w))  # correlated: not averaged down
-    stat_err = float(math.sqrt(np.sum(w**2 * stat**2)) / np.sum(w)) * birge_scale(chi2, dof)
-    return Estimate(est.value, stat_err, sys_err), chi2, dof
+def _combine(estimates: list[Estimate], settings: "Settings | None" = None) -> tuple[Estimate, float, int]:
+    """Pool per-case estimates as random effects; systematics are correlated and not averaged down.
+
+    The between-case standard deviation is estimated from the cases
+    (DerSimonian-Laird) when there are three or more; with fewer, each
+    case's error is widened by the seed scatter measured on the default drum
+    (:attr:`Settings.seed_scatter_ratio`). Returns the pooled estimate, the
+    chi^2 about the inverse-variance mean and its dof.
+    """
+    ratio = (settings or Settings()).seed_scatter_ratio
+    stat = [e.stat_err if e.stat_err > 0.0 else e.err for e in estimates]
+    mean, err, _, q = random_effects_mean([e.value for e in estimates], stat, between_ratio=ratio)
+    w = np.array([1.0 / s**2 for s in stat])
+    sys_err = float(np.sum(w * np.array([e.sys_err for e in estimates])) / np.sum(w))
+    return Estimate(mean, err, sys_err), q, len(estimates) - 1
 
 
 def _fmt(est: Estimate, digits: int = 3) -> str:
@@ -163,22 +180,32 @@ def _fmt(est: Estimate, digits: int = 3) -> str:
 
 
 def _cost(cases: list[dict], factor: float) -> str:
-    """What `factor` times the seeds of `cases` costs: each new seed is a whole run, fill and transient included."""
+    """What `factor` times the seeds of `cases` costs: each new seed is a whole run (the runner's cpu_time_s)."""
     known = [c for c in cases if c.get("cpu_s")]
-    what = (f"{factor:.2g} times the seeds of the {len(cases)} case(s) used (averaging longer shrinks only the"
-            " time-averaging part of the error, docs/verdicts.md)")
+    what = f"{factor:.2g} times the seeds of the {len(cases)} case(s) used"
     if not known:
         return f"{what}; their CPU time is not known here"
-    extra = sum((factor - 1.0) * c["cpu_s"] for c in known)
+    extra = sum((factor - 1.0) * c["cpu_s"] for c in known) * len(cases) / len(known)
     return f"{what}: about {extra / 3600.0:.2g} core-hours more at the measured cost of these cases"
 
 
-def _decide(est: Estimate, prediction: float, tolerance: float, cases: list[dict]) -> str:
-    factor = decide_factor(est, prediction, tolerance)
+def decide_cost(est: Estimate, prediction: float, tolerance: float, cases: list[dict]) -> str:
+    """What would decide an inconclusive verdict with 80% power, and its cost in core-hours.
+
+    The measured deviation is taken as the truth; k times the seeds divide
+    the statistical variance by k (:func:`drumflow_base.stats.power_factor`),
+    each new seed a whole run priced at the runner's ``cpu_time_s`` of the
+    case it repeats.
+    """
+    factor = power_factor(est.value, est.stat_err, prediction, tolerance, sys_err=est.sys_err)
     if factor is None:
-        return (f"neither more seeds nor more averaging can decide: the systematic error of the analysis choices "
-                f"({est.sys_err:.2g}) alone spans the tolerance boundary; narrow the fit windows' spread")
-    return _cost(cases, factor) + " (errors assumed to fall as one over the square root of the seeds)"
+        return (f"no number of seeds decides at this effect: the systematic error of the analysis choices"
+                f" ({est.sys_err:.2g}) alone keeps the interval across the tolerance boundary; a coarse-graining"
+                f" whose bias is measured on synthetic truth would")
+    return _cost(cases, factor) + " for 80% power to reach holds or fails at the measured effect and scatter"
+
+
+_decide = decide_cost
 
 
 def domain_text(cases: list[dict]) -> str:
@@ -223,11 +250,38 @@ def _judge_estimate(claim, settings, est, prediction, tolerance, cases, *, crite
     return _row(claim, settings, verdict=verdict, measured=est.value, uncertainty=est.half_width,
                 prediction=prediction, tolerance=tolerance, criterion=criterion,
                 decide_with=_decide(est, prediction, tolerance, cases) if verdict == "inconclusive" else "",
-                evidence=evidence, details=details)
+                evidence=evidence, details=details, domain=domain_text(cases))
+
+
+def _outside_domain(claim, settings, cases, left, tolerance, prediction, what):
+    """The row of a claim no case can test inside its domain: ``not tested``, with the R/lambda seen and what would decide."""
+    ratios = [c["shapes"].get("R_over_lambda") for c in cases if c["shapes"].get("R_over_lambda") is not None]
+    seen = (f"; the campaign's R/lambda spans {min(ratios):.2g}-{max(ratios):.2g}" if ratios else "")
+    return _row(claim, settings, verdict="not tested", tolerance=tolerance, prediction=prediction,
+                evidence=f"no case measures {what} inside the claim's domain{seen}{_left_out(left)}",
+                decide_with=IN_DOMAIN_CAMPAIGN, domain=domain_text([]))
+
+
+IN_DOMAIN_CAMPAIGN = ("an in-domain campaign, R/lambda >= 3: the paper's drum H = 75 d at Omega >= 0.011"
+                      " (config/paper_domain.yaml, about 3.3 core-hours on this machine)")
+"""What decides a claim that needs lambda << R when no case reaches it."""
+
+
+def _alternatives_text(values) -> str:
+    """Summed Delta AIC of each named alternative (minus the model's form) over the cases, and how many prefer it."""
+    sums: dict = {}
+    for _, _, item in values:
+        for name, delta in (item.get("delta_aic") or {}).items():
+            total, n, against = sums.get(name, (0.0, 0, 0))
+            sums[name] = (total + delta, n + 1, against + (delta < 0.0))
+    if not sums:
+        return ""
+    return "; Delta AIC of each alternative minus the model's form, summed: " + ", ".join(
+        f"{name} {total:+.3g} ({against} of {n} case(s) prefer it)" for name, (total, n, against) in sums.items())
 
 
 def _per_case_claim(claim, cases, settings, key, prediction, tolerance_name, what, nested=None):
-    """A claim judged on the weighted mean of one per-case shape measurement."""
+    """A claim judged on the random-effects mean of one per-case shape measurement."""
     used, left = _eligible(cases, claim)
     values = []
     for case in used:
@@ -239,19 +293,19 @@ def _per_case_claim(claim, cases, settings, key, prediction, tolerance_name, wha
         values.append((case, _estimate(item), item))
     tolerance = getattr(settings, tolerance_name)
     if not values:
+        if "in_domain" in claim.needs and not any(c["preconditions"]["in_domain"]["ok"] for c in cases):
+            return _outside_domain(claim, settings, cases, left, tolerance, prediction, what)
         return _row(claim, settings, verdict="not tested", tolerance=tolerance, prediction=prediction,
                     evidence=f"no case measures {what}{_left_out(left)}",
                     decide_with="a case whose profile resolves it (see the reasons)")
-    est, chi2, dof = _combine([e for _, e, _ in values])
+    est, chi2, dof = _combine([e for _, e, _ in values], settings)
     per_case = "; ".join(f"{c['case']}: {e.value:.3g} +- {e.err:.2g}" + (
         f" (line p = {item['p_line']:.2g})" if item.get("p_line") is not None else "") for c, e, item in values)
-    rejected = sum(1 for _, _, item in values if (item.get("p_line") is not None and item["p_line"] < 0.05))
-    gof = f"; the prediction's chi2 rejects it (p < 0.05) in {rejected} of {len(values)} case(s)" if any(
-        item.get("p_line") is not None for _, _, item in values) else ""
-    evidence = (f"{what}, weighted mean over {len(values)} case(s) {_fmt(est)}, scatter chi2 = {chi2:.3g} on {dof}"
-                f" dof (p = {chi2_pvalue(chi2, dof) or float('nan'):.2g}){gof}; {per_case}{_left_out(left)}")
-    criterion = (f"95% interval of {what} within {prediction:g} +- {tolerance:g} ({tolerance_name});"
-                 f" statistical error Birge-scaled, window systematics added in quadrature")
+    evidence = (f"{what}, random-effects mean over {len(values)} case(s) {_fmt(est)}, scatter chi2 = {chi2:.3g} on"
+                f" {dof} dof (p = {chi2_pvalue(chi2, dof) or float('nan'):.2g}){_alternatives_text(values)};"
+                f" {per_case}{_left_out(left)}")
+    criterion = (f"95% interval of {what} within {prediction:g} +- {tolerance:g} ({tolerance_name}); cases pooled as"
+                 " random effects (between-case variance from the cases, or the measured seed scatter below three)")
     return _judge_estimate(claim, settings, est, prediction, tolerance, [c for c, _, _ in values],
                            criterion=criterion, evidence=evidence,
                            details={"per_case": {c["case"]: item for c, _, item in values}})
@@ -261,61 +315,109 @@ def _per_case_claim(claim, cases, settings, key, prediction, tolerance_name, wha
 
 
 def judge_creep_exponential(cases, settings, claim):
-    """The creep is exponential: ln v straight against a quadratic, in every case's creep window."""
-    return _per_case_claim(claim, cases, settings, "creep_curvature", 0.0, "creep_curvature",
-                           "the relative change of the creep's decay rate across its window, 2 c dz / b of ln v")
+    """The creep is exponential: beta of a stretched exponential exp(-(d/l)^beta) is 1, against a Gaussian's 2."""
+    return _per_case_claim(claim, cases, settings, "creep_stretch", 1.0, "creep_stretch",
+                           "beta of the creep's stretched exponential exp(-(d/l)^beta) below -R - lambda/2")
 
 
 def judge_creep_length(cases, settings, claim):
-    """The creep's decay length is lambda/2 of the same case's Eq. 11 fit."""
-    return _per_case_claim(claim, cases, settings, "creep_length_ratio", 1.0, "creep_length",
-                           "the creep decay length over lambda/2")
+    """The creep's decay length is lambda/2, with lambda measured apart from the creep, by the layer's line at -R."""
+    return _per_case_claim(claim, cases, settings, "creep_over_layer_lambda", 1.0, "creep_length",
+                           "the creep decay length over half the layer's lambda (v(-R) = gamma0 lambda/2 on the line)")
 
 
 def judge_layer_linear(cases, settings, claim):
-    """The flowing layer is linear: a straight line against a quadratic in every case's layer window."""
+    """The flowing layer is linear on [-R + lambda/2, -lambda/2]: its shear rate does not change across it."""
     return _per_case_claim(claim, cases, settings, "layer_curvature", 0.0, "layer_curvature",
-                           "the relative change of the layer's shear rate across it, 2 c dz / b of v")
+                           "the relative change of the layer's shear rate across [-R + lambda/2, -lambda/2], 2 c dz / b")
+
+
+def _gamma0_points(cases, claim, left):
+    """(case, R, theta, gamma0 estimate) for the cases whose model gamma0, R and theta are known."""
+    used, out = _eligible(cases, claim)
+    left.extend(out)
+    points = []
+    for case in used:
+        fit = case["record"].get("fit") or {}
+        if fit.get("gamma0") is None or not fit.get("gamma0_err"):
+            left.append(f"{case['case']}: no fitted gamma0 with an error")
+            continue
+        points.append((case, float(fit["R"]), case.get("theta_deg"),
+                       Estimate(float(fit["gamma0"]), float(fit["gamma0_err"]))))
+    return points
 
 
 def _independence(claim, cases, settings, key, label, group_keys, vary_hint):
-    """gamma0 (the layer's slope) against one variable, within groups of cases that differ only in it."""
-    used, left = _eligible(cases, claim)
-    points = []
-    for case in used:
-        slope = case["shapes"].get("layer_slope")
-        x = case.get(key) if key != "R" else (case["record"].get("fit") or {}).get("R")
-        if slope is None or x is None:
-            left.append(f"{case['case']}: no layer slope" if slope is None else f"{case['case']}: no {label}")
-            continue
-        points.append((case, float(x), _estimate(slope)))
+    """The model's gamma0 against one variable, within groups of cases that differ only in it.
+
+    gamma0 is the fitted parameter of the form the case uses; the layer's
+    slope equals it only when lambda << R. For R and theta, which move
+    together in a drum, one regression on both separates them when the
+    cases vary them apart; otherwise the verdict names the confounding.
+    """
+    left: list = []
+    points = _gamma0_points(cases, claim, left)
+    tolerance = settings.gamma0_change
+    if not points and "in_domain" in claim.needs and not any(c["preconditions"]["in_domain"]["ok"] for c in cases):
+        return _outside_domain(claim, settings, cases, left, tolerance, 0.0, f"gamma0 against {label}")
     groups: dict = {}
     for point in points:
-        groups.setdefault(tuple(point[0].get(k) for k in group_keys), []).append(point)
-    tolerance = settings.gamma0_change
-    best = max(groups.values(), key=lambda g: (len({round(x, 9) for _, x, _ in g}), len(g)), default=[])
-    distinct = len({round(x, 9) for _, x, _ in best})
+        x = point[1] if key == "R" else point[0].get(key)
+        if x is None:
+            left.append(f"{point[0]['case']}: no {label}")
+            continue
+        groups.setdefault(tuple(point[0].get(k) for k in group_keys), []).append((point, float(x)))
+    best = max(groups.values(), key=lambda g: (len({round(x, 9) for _, x in g}), len(g)), default=[])
+    distinct = len({round(x, 9) for _, x in best})
     if distinct < 2:
         return _row(claim, settings, verdict="not tested", tolerance=tolerance, prediction=0.0,
-                    evidence=f"no group of cases that differ in {label} alone ({', '.join(group_keys)} the same)"
-                             f" has two values of it{_left_out(left)}", decide_with=vary_hint)
-    x = np.array([p[1] for p in best])
-    y = np.array([p[2].value for p in best])
-    e = np.array([p[2].err for p in best])
+                    evidence=f"no group of cases in the domain that differ in {label} ({', '.join(group_keys)} the"
+                             f" same) has two values of it{_left_out(left)}", decide_with=vary_hint,
+                    domain=domain_text([p[0] for p, _ in best]))
+    x = np.array([x for _, x in best])
+    y = np.array([p[3].value for p, _ in best])
+    e = np.array([p[3].err * settings.seed_scatter_ratio for p, _ in best])  # a realisation's gamma0 scatters more
     coef, cov, chi2, dof = weighted_polynomial(x, y, e, 1, float(np.mean(x)))
     b, b_err = float(coef[1]), math.sqrt(cov[1, 1]) * birge_scale(chi2, dof)
     span, mean = float(np.ptp(x)), float(coef[0])
     est = Estimate(b * span / mean, b_err * span / abs(mean))
-    evidence = (f"gamma0 (layer slope) {y.min():.3g}-{y.max():.3g} over {label} {x.min():.3g}-{x.max():.3g}"
-                f" ({len(best)} cases, {distinct} values, same {', '.join(group_keys)}); relative change over"
-                f" the range {_fmt(est)}; the smallest change this campaign can detect (95%) is"
-                f" {est.half_width:.2g}; straight-line chi2 = {chi2:.3g} on {dof} dof"
+    confound = ""
+    details = {"cases": [p[0]["case"] for p, _ in best], "x": x.tolist(), "gamma0": y.tolist(), "err": e.tolist()}
+    if key in ("R", "theta_deg"):
+        other_key = "theta_deg" if key == "R" else "R"
+        other = np.array([(p[2] if other_key == "theta_deg" else p[1]) or np.nan for p, _ in best], float)
+        if np.all(np.isfinite(other)) and np.ptp(other) > 0 and x.size >= 3:
+            corr = float(np.corrcoef(x, other)[0, 1])
+            details["correlation_with_" + ("theta" if key == "R" else "R")] = corr
+            if x.size >= 4 and abs(corr) < 0.95:
+                A = np.column_stack([np.ones_like(x), x - x.mean(), other - other.mean()]) / e[:, None]
+                sol, *_ = np.linalg.lstsq(A, y / e, rcond=None)
+                r = A @ sol - y / e
+                c2, d2 = float(r @ r), x.size - 3
+                cov2 = np.linalg.inv(A.T @ A) * max(1.0, c2 / d2 if d2 > 0 else 1.0)
+                est = Estimate(float(sol[1]) * span / float(sol[0]), math.sqrt(cov2[1, 1]) * span / abs(float(sol[0])))
+                confound = (f"; one regression on R and theta (correlation {corr:+.2f}) holds the other fixed")
+                details["joint_regression"] = {"coef": sol.tolist(), "chi2": c2, "dof": d2}
+            else:
+                confound = (f"; R and theta move together in these cases (correlation {corr:+.2f}): this change is"
+                            f" that of both, and the campaign cannot tell which one causes it")
+    evidence = (f"the model's gamma0 {y.min():.3g}-{y.max():.3g} over {label} {x.min():.3g}-{x.max():.3g}"
+                f" ({len(best)} cases in the domain, {distinct} values, same {', '.join(group_keys)}); relative"
+                f" change over the range {_fmt(est)}; errors widened by the seed scatter"
+                f" {settings.seed_scatter_ratio:g}; straight-line chi2 = {chi2:.3g} on {dof} dof{confound}"
                 f"{_left_out(left)}")
-    criterion = (f"95% interval of the relative change of gamma0 over the {label} range within 0 +- {tolerance:g}"
-                 " (gamma0_change), weighted straight line, Birge-scaled")
-    return _judge_estimate(claim, settings, est, 0.0, tolerance, [p[0] for p in best], criterion=criterion,
-                           evidence=evidence, details={"cases": [p[0]["case"] for p in best],
-                                                       "x": x.tolist(), "gamma0": y.tolist(), "err": e.tolist()})
+    criterion = (f"95% interval of the relative change of the model's gamma0 over the {label} range within"
+                 f" 0 +- {tolerance:g} (gamma0_change), weighted straight line, Birge-scaled")
+    row = _judge_estimate(claim, settings, est, 0.0, tolerance, [p[0] for p, _ in best], criterion=criterion,
+                          evidence=evidence, details=details)
+    if "move together" in confound:
+        row["decide_with"] = (("" if not row["decide_with"] else row["decide_with"] + "; ")
+                              + "to separate R from theta: vary H at one Omega (R changes, theta barely), or the end"
+                                " walls or the friction at one Omega and H (theta changes)")
+        if row["verdict"] == "fails":
+            row["verdict"] = "inconclusive"
+            row["evidence"] += "; a change is measured but cannot be given to this variable alone"
+    return row
 
 
 def judge_gamma0_vs_R(cases, settings, claim):
@@ -419,16 +521,60 @@ def judge_theta_linear_in_omega(cases, settings, claim):
 _ORDER = {"fails": 3, "inconclusive": 2, "holds": 1, "not tested": 0}
 
 
+def _flux_R17(fit: Mapping) -> tuple[float, float]:
+    """sqrt(R^2 + lambda R + lambda^2/2) of a fit and its error: Eq. 17's R_17 as the Eq. 11 profile's flux gives it."""
+    R, lam = float(fit["R"]), float(fit["lam"])
+    order = fit["covariance_order"]
+    cov = np.array(fit["covariance"], float)
+    value = math.sqrt(R * R + lam * R + 0.5 * lam * lam)
+    grad = np.zeros(len(order))
+    grad[order.index("R")] = (2.0 * R + lam) / (2.0 * value)
+    grad[order.index("lam")] = (R + lam) / (2.0 * value)
+    return value, float(math.sqrt(max(grad @ cov @ grad, 0.0)))
+
+
+def _finite_ratio(case: dict) -> Estimate:
+    """R over the finite-lambda prediction of the case's own gamma0 and lambda, with the fit's covariance."""
+    fit = case["record"]["fit"]
+    order = fit["covariance_order"]
+    cov = np.array(fit["covariance"], float)
+    x0 = {name: float(fit[name]) for name in ("gamma0", "lam", "R")}
+
+    def ratio(x):
+        R17 = case["H"] * math.sqrt(4.0 * case["omega"] / (3.0 * x["gamma0"]))
+        return x["R"] / finite_lambda_thickness(R17, x["lam"])
+
+    value = ratio(x0)
+    grad = np.zeros(len(order))
+    for name in x0:
+        step = 1e-6 * max(abs(x0[name]), 1e-9)
+        grad[order.index(name)] = (ratio({**x0, name: x0[name] + step}) - ratio({**x0, name: x0[name] - step})) / (2 * step)
+    return Estimate(value, float(math.sqrt(max(grad @ cov @ grad, 0.0))))
+
+
 def judge_R_scaling(cases, settings, claim):
-    """Eq. 17: R = H (4 Omega / 3 gamma0)^(1/2): the exponents of Omega and H, and the prefactor."""
+    """Eq. 17 without the lambda << R step: R^2 + lambda R + lambda^2/2 = H^2 (4 Omega / 3 gamma0).
+
+    The flux condition Q = 0 with each case's own Eq. 11 profile gives R
+    from its gamma0 and lambda at any R/lambda
+    (:func:`model.equations.finite_lambda_thickness`); the prefactor part is
+    R over that prediction, and the exponents of Omega and H are fitted to
+    gamma0^(1/2) (R^2 + lambda R + lambda^2/2)^(1/2) = c H^beta Omega^alpha,
+    which Eq. 17 puts at beta = 1 and alpha = 1/2.
+    """
     used, left = _eligible(cases, claim)
     points = []
     for case in used:
         fit = case["record"].get("fit") or {}
-        if fit.get("R") is None or not fit.get("R_err") or fit.get("covariance") is None:
-            left.append(f"{case['case']}: no fitted R with an error")
-        else:
-            points.append(case)
+        if fit.get("R") is None or not fit.get("R_err") or fit.get("covariance") is None or fit.get("lam") is None:
+            left.append(f"{case['case']}: no fitted R and lambda with their covariance")
+            continue
+        try:
+            _finite_ratio(case)
+        except (ValueError, ZeroDivisionError) as exc:
+            left.append(f"{case['case']}: {exc}")
+            continue
+        points.append(case)
     groups: dict = {}
     for case in points:
         groups.setdefault((case.get("family"), case.get("restitution")), []).append(case)
@@ -439,8 +585,10 @@ def judge_R_scaling(cases, settings, claim):
                     decide_with="cases whose profiles fit (see the reasons)")
     H = np.array([c["H"] for c in best], float)
     omega = np.array([c["omega"] for c in best], float)
-    R = np.array([c["record"]["fit"]["R"] for c in best], float)
-    R_err = np.array([c["record"]["fit"]["R_err"] for c in best], float)
+    flux = [_flux_R17(c["record"]["fit"]) for c in best]
+    g0 = np.array([c["record"]["fit"]["gamma0"] for c in best], float)
+    y = np.array([f[0] for f in flux]) * np.sqrt(g0)
+    y_err = np.array([f[1] for f in flux]) * np.sqrt(g0)
     varies = {"Omega": len(set(omega.tolist())) >= 2, "H": len(set(H.tolist())) >= 2}
     cols, names = [], []
     if varies["Omega"]:
@@ -449,37 +597,23 @@ def judge_R_scaling(cases, settings, claim):
     if varies["H"]:
         cols.append(H)
         names.append("H")
-    fitted = None
     if cols:
-        fitted = _power_law_fit(cols, R, R_err, with_offset=True)
-        offset = True
-        if fitted is None or fitted[3] < 1:
-            fitted, offset = _power_law_fit(cols, R, R_err, with_offset=False), False
+        fitted = _power_law_fit(cols, y, y_err, with_offset=False)
         if fitted is not None:
             p, cov, chi2, dof = fitted
-            details["power_law"] = {"with_offset": offset, "chi2": chi2, "dof": dof, "p_value": chi2_pvalue(chi2, dof),
-                                    "offset": float(p[-1]) if offset else None,
-                                    "offset_err": float(math.sqrt(cov[-1, -1])) if offset else None}
-            for i, name in enumerate(names):
-                est = Estimate(float(p[1 + i]), float(math.sqrt(cov[1 + i, 1 + i])))
+            details["power_law"] = {"quantity": "gamma0^(1/2) (R^2 + lambda R + lambda^2/2)^(1/2)", "chi2": chi2,
+                                    "dof": dof, "p_value": chi2_pvalue(chi2, dof)}
+            for k, name in enumerate(names):
+                est = Estimate(float(p[1 + k]), float(math.sqrt(cov[1 + k, 1 + k])))
                 target, tol = (0.5, settings.eq17_omega_exponent) if name == "Omega" else (1.0, settings.eq17_H_exponent)
                 parts[f"exponent of {name}"] = (est, target, tol)
-    # the prefactor, with each case's covariance of gamma0 and R
-    ratios = []
-    for c in best:
-        fit = c["record"]["fit"]
-        cov = np.array(fit["covariance"], float)
-        order = fit["covariance_order"]
-        ig, iR = order.index("gamma0"), order.index("R")
-        g0, r = fit["gamma0"], fit["R"]
-        pred = c["H"] * math.sqrt(4.0 * c["omega"] / (3.0 * g0))
-        rho = r / pred
-        grad = np.zeros(len(order))
-        grad[iR], grad[ig] = rho / r, rho / (2.0 * g0)
-        ratios.append(Estimate(rho, float(math.sqrt(max(grad @ cov @ grad, 0.0)))))
-    est, chi2_r, dof_r = _combine(ratios)
+    ratios = [_finite_ratio(c) for c in best]
+    est, chi2_r, dof_r = _combine(ratios, settings)
     parts["prefactor ratio"] = (est, 1.0, settings.eq17_prefactor)
     details["prefactor_per_case"] = {c["case"]: r.to_dict() for c, r in zip(best, ratios, strict=True)}
+    leading = [c["record"]["fit"]["R"] / (c["H"] * math.sqrt(4.0 * c["omega"] / (3.0 * c["record"]["fit"]["gamma0"])))
+               for c in best]
+    details["leading_order_ratio_per_case"] = dict(zip([c["case"] for c in best], leading, strict=True))
     judged = {name: verdict_from_interval(e, target, tol) for name, (e, target, tol) in parts.items()}
     not_tested = [f"exponent of {name}" for name, ok in varies.items() if not ok]
     decisive = max(judged, key=lambda n: (_ORDER[judged[n]], n == "prefactor ratio"))
@@ -488,71 +622,97 @@ def judge_R_scaling(cases, settings, claim):
     summary = "; ".join(f"{name} {_fmt(e)} against {target:g} +- {tol:g}: {judged[name]}"
                         for name, (e, target, tol) in parts.items())
     evidence = (f"{len(best)} cases (one material and restitution), H {H.min():g}-{H.max():g}, Omega"
-                f" {omega.min():g}-{omega.max():g}; {summary}"
+                f" {omega.min():g}-{omega.max():g}; {summary}; R over Eq. 17's leading order H (4 Omega / 3"
+                f" gamma0)^(1/2) is {min(leading):.3g}-{max(leading):.3g}, which the finite-lambda flux explains"
+                f" by -lambda/2 - lambda^2/(8 R)"
                 + (f"; not tested: {', '.join(not_tested)} (the campaign has one value)" if not_tested else "")
-                + (f"; offset R0 = {details['power_law']['offset']:.3g} +- {details['power_law']['offset_err']:.2g}"
-                   if details.get("power_law", {}).get("offset") is not None else "")
                 + _left_out(left))
     criterion = ("each tested part's 95% interval within its tolerance (eq17_omega_exponent, eq17_H_exponent,"
                  " eq17_prefactor); the claim takes its worst part, here the " + decisive
-                 + "; exponents from R = R0 + c H^beta Omega^alpha, prefactor from each case's gamma0 and R"
-                 " with their covariance")
+                 + "; the prefactor against the flux condition with each case's own gamma0 and lambda"
+                 " (R^2 + lambda R + lambda^2/2 = H^2 4 Omega / 3 gamma0), not only its lambda << R limit")
     decide = ""
     if verdict == "inconclusive":
         decide = _decide(d_est, d_target, d_tol, best)
     elif not_tested:
-        decide = ("sweep drum.radius at one Omega (3 values of H or more, e.g. 15-40 d) to test the exponent of H"
+        decide = ("sweep drum.radius at one Omega (3 values of H or more inside H/R >= 3) to test the exponent of H"
                   if "exponent of H" in not_tested else "sweep drum.omega to test the exponent of Omega")
     details["parts"] = {name: {**e.to_dict(), "prediction": target, "tolerance": tol, "verdict": judged[name]}
                         for name, (e, target, tol) in parts.items()}
     return _row(claim, settings, verdict=verdict, measured=d_est.value, uncertainty=d_est.half_width,
                 prediction=d_target, tolerance=d_tol, criterion=criterion, decide_with=decide, evidence=evidence,
-                details=details)
+                details=details, domain=domain_text(best))
 
 
 def judge_nu_two_plateaus(cases, settings, claim):
-    """Eq. 10: two plateaus of nu, the bed's at nu_c*, joined over a length lambda."""
+    """Eq. 10: two plateaus of nu joined by an exponential of length lambda, the layer's at nu_l* / nu_c* of the bed's.
+
+    The transition length is an independent lambda (twice the velocity
+    creep's decay length). The bed's own plateau is not predicted (the paper
+    sets nu_0 = nu_c* without investigating it): it is reported against a
+    static bed in the same confinement (:func:`drumflow.campaign.shapes.confined_packing`).
+    """
     used, left = _eligible(cases, claim)
-    lengths, beds, per_case = [], [], {}
+    lengths, ratios, per_case = [], [], {}
     for case in used:
         nu = case["shapes"].get("nu")
         if nu is None:
             left.append(f"{case['case']}: the volume fraction did not fit two plateaus")
             continue
         lengths.append((case, _estimate(nu["transition_over_lambda"])))
-        beds.append((case, _estimate(nu["bed_minus_nu_c"])))
+        if nu.get("layer_over_bed") is not None:
+            ratios.append((case, _estimate(nu["layer_over_bed"])))
         per_case[case["case"]] = nu
     if not lengths:
+        if not any(c["preconditions"]["in_domain"]["ok"] for c in cases):
+            return _outside_domain(claim, settings, cases, left, settings.nu_transition, 1.0, "nu's two plateaus")
         return _row(claim, settings, verdict="not tested", evidence=f"no case's volume fraction was fitted{_left_out(left)}",
                     decide_with="fitted cases")
     parts = {}
     for name, items, target, tol in (("transition length / lambda", lengths, 1.0, settings.nu_transition),
-                                     ("bed plateau - nu_c*", beds, 0.0, settings.nu_bed)):
-        est, _, _ = _combine([e for _, e in items])
-        parts[name] = (est, target, tol, verdict_from_interval(est, target, tol))
+                                     ("layer plateau / bed plateau", ratios, NU_L / NU_C, settings.nu_ratio)):
+        if items:
+            est, _, _ = _combine([e for _, e in items], settings)
+            parts[name] = (est, target, tol, verdict_from_interval(est, target, tol))
     decisive = max(parts, key=lambda n: _ORDER[parts[n][3]])
     est, target, tol, verdict = parts[decisive]
-    layer = [n["layer_plateau"] for n in per_case.values()]
-    evidence = ("; ".join(f"{name} {_fmt(e)} against {t:g} +- {tl:g}: {v}" for name, (e, t, tl, v) in parts.items())
-                + f"; layer plateaus {min(layer):.3g}-{max(layer):.3g} (nu_l* = 0.55 at the interface) over"
-                  f" {len(per_case)} case(s)" + _left_out(left))
-    criterion = ("both parts' 95% intervals within tolerance (nu_transition, nu_bed); nu fitted as a plateau above"
-                 " -R and an exponential approach to the bed's plateau below it; the claim takes the worse part")
+    beds = [(n["bed_plateau"], n.get("confined_packing"), n.get("gap")) for n in per_case.values()]
+    confinement = "; ".join(
+        f"bed plateau {b:.3g} against {c:.3g} for two close-packed monolayers in a {g:g} d gap" for b, c, g in beds
+        if c is not None)
+    evidence = ("; ".join(f"{name} {_fmt(e)} against {t:.3g} +- {tl:g}: {v}" for name, (e, t, tl, v) in parts.items())
+                + f" over {len(per_case)} case(s); the bed's packing is confinement's, not nu_c* = {NU_C:g}"
+                + (f" ({confinement})" if confinement else "") + _left_out(left))
+    criterion = ("both parts' 95% intervals within tolerance (nu_transition, nu_ratio); nu fitted as a plateau above"
+                 " -R and an exponential approach to the bed's plateau below it; the claim takes the worse part;"
+                 " the bed's plateau itself is reported, not judged")
     return _row(claim, settings, verdict=verdict, measured=est.value, uncertainty=est.half_width, prediction=target,
                 tolerance=tol, criterion=criterion, evidence=evidence,
                 decide_with=_decide(est, target, tol, [c for c, _ in lengths]) if verdict == "inconclusive" else "",
                 details={"parts": {n: {**e.to_dict(), "verdict": v} for n, (e, _, _, v) in parts.items()},
-                         "per_case": per_case})
+                         "per_case": per_case}, domain=domain_text([c for c, _ in lengths]))
 
 
 def judge_temperature_constant(cases, settings, claim):
-    """The effective temperature is constant: ln(T_top / T_bottom) across the flowing layer."""
-    return _per_case_claim(claim, cases, settings, "temperature_log_span", 0.0, "temperature_log_span",
-                           "ln(T) change across the flowing layer (R times the slope of ln T)")
+    """The paper's T is a global effective temperature, the noise that drives collisions: reported, not judged.
+
+    The measured granular temperature is the local velocity variance, which
+    the paper does not predict; its span across the layer is an observation.
+    """
+    spans = [(c, c["shapes"]["temperature_log_span"]) for c in cases if (c.get("shapes") or {}).get("temperature_log_span")]
+    observed = "; ".join(f"{c['case']}: ln(T_top/T_bottom) = {t['value']:.3g} +- {t['stat_err']:.2g}" for c, t in spans)
+    return _row(claim, settings, verdict="not tested", tolerance=settings.temperature_log_span,
+                evidence=("the paper's T is a global effective temperature (the noise that drives collisions, Eq. 4),"
+                          " not the local velocity variance a coarse-graining measures, so no measured profile tests"
+                          " it; observed span of the local temperature across the layer: " + (observed or "none")),
+                decide_with="a measure of the packing's global effective temperature (e.g. from the bed's"
+                            " fluctuations), which the paper does not define operationally",
+                domain=domain_text([c for c, _ in spans]),
+                details={"per_case": {c["case"]: t for c, t in spans}})
 
 
 def judge_surface_shear(cases, settings, claim):
-    """The shear rate at the surface: constant (Eq. 11) or falling to zero over lambda (the full form)."""
+    """The full model (Eqs. 4, 5 and 8) has the shear falling to zero over lambda below the surface; Eq. 11 drops it."""
     used, left = _eligible(cases, claim)
     items = [(c, c["shapes"]["surface_shear"]) for c in used if c["shapes"].get("surface_shear")]
     left += [f"{c['case']}: the full form did not fit" for c in used if not c["shapes"].get("surface_shear")]
@@ -561,24 +721,33 @@ def judge_surface_shear(cases, settings, claim):
         return _row(claim, settings, verdict="not tested", tolerance=tol,
                     evidence=f"no case was fitted in both forms{_left_out(left)}", decide_with="fitted cases")
     total = float(sum(s["delta_aic_scaled"] for _, s in items))
-    verdict = "holds" if total > tol else ("fails" if total < -tol else "inconclusive")
+    verdict = "holds" if total < -tol else ("fails" if total > tol else "inconclusive")
     per_case = "; ".join(f"{c['case']}: {s['delta_aic_scaled']:+.3g} (chi2/dof {s['chi2_red_asymptotic']:.3g}"
-                         f" against {s['chi2_red_full']:.3g}, form used: {c['form_used']})" for c, s in items)
-    evidence = (f"summed Delta AIC (full minus Eq. 11, each in units of its case's better reduced chi2) = {total:+.3g}"
-                f" over {len(items)} case(s): {'Eq. 11' if total > 0 else 'the full form'} is preferred; {per_case}"
-                + _left_out(left))
-    criterion = (f"Eq. 11 (constant shear up to the surface) holds when the summed Delta AIC exceeds +{tol:g}"
-                 f" (surface_shear_delta_aic), the full form (shear falling to zero over lambda) when it is below"
-                 f" -{tol:g}; both forms have 3 parameters, so Delta AIC = Delta chi2")
+                         f" against {s['chi2_red_full']:.3g})" for c, s in items)
+    evidence = (f"summed Delta AIC (full form minus Eq. 11, each in units of its case's better reduced chi2) ="
+                f" {total:+.3g} over {len(items)} case(s): "
+                + ("the shear stays constant up to the surface, where the full model has it fall to zero"
+                   if total > 0 else "the shear falls near the surface, as the full model has it")
+                + f"; {per_case}" + _left_out(left))
+    criterion = (f"the full model's fall of the shear over lambda below the surface holds when the summed Delta AIC"
+                 f" is below -{tol:g} (surface_shear_delta_aic) and fails when the constant shear of Eq. 11 fits"
+                 f" better by more than +{tol:g}; both forms have 3 parameters, so Delta AIC = Delta chi2")
     return _row(claim, settings, verdict=verdict, measured=total, uncertainty=None, prediction=None, tolerance=tol,
                 criterion=criterion, evidence=evidence,
                 decide_with=("more cases or longer averaging: the two forms differ only within lambda of the surface"
                              if verdict == "inconclusive" else ""),
-                details={"per_case": {c["case"]: s for c, s in items}})
+                details={"per_case": {c["case"]: s for c, s in items}}, domain=domain_text([c for c, _ in items]))
 
 
 def judge_creep_needs_nonlocal(cases, settings, claim):
-    """Does a local model fail in the creep where a non-local one holds? Local mu(I) against non-local fluidity."""
+    """Does the creep need a non-local rheology? The paper's model ranked against local mu(I) and non-local fluidity.
+
+    On each case's creep rows, the chi^2 of local mu(I) minus that of the
+    paper's model (each in units of the case's better reduced chi^2),
+    summed: the creep needs the non-local description when local mu(I) is
+    worse by more than the tolerance. Non-local fluidity is ranked beside
+    them by the same creep chi^2 and by AIC over the whole profile.
+    """
     used, left = _eligible(cases, claim)
     items = []
     for case in used:
@@ -591,68 +760,80 @@ def judge_creep_needs_nonlocal(cases, settings, claim):
             items.append((case, rivals))
     tol = settings.creep_nonlocal_delta_chi2
     if not items:
-        return _row(claim, settings, verdict="not tested", tolerance=tol, evidence=f"no case with a stress profile met the claim's preconditions{_left_out(left)}",
-                    decide_with="cases run with output.contacts: true, their stress coarse-grained (postproc.stress)")
-    total, per_case = 0.0, []
+        return _row(claim, settings, verdict="not tested", tolerance=tol,
+                    evidence=f"no case with a stress profile met the claim's preconditions{_left_out(left)}",
+                    decide_with="cases run with output.contacts: true (+5% CPU), their stress coarse-grained"
+                                " (postproc.stress), e.g. config/paper_domain.yaml")
+    total, total_fluidity, per_case = 0.0, 0.0, []
     for case, r in items:
-        local, nonlocal_ = r["local_mu_I"], r["nonlocal_fluidity"]
-        scale = max(1.0, min(local["chi2_red"], nonlocal_["chi2_red"]))
-        delta = local["creep_rows"] * (local["creep_residual"] ** 2 - nonlocal_["creep_residual"] ** 2) / scale
+        local, bm, fluid = r["local_mu_I"], r["bonamy_mills"], r["nonlocal_fluidity"]
+        scale = max(1.0, min(local["chi2_red"], bm["chi2_red"], fluid["chi2_red"]))
+        creep_chi2 = {name: m["creep_rows"] * m["creep_residual"] ** 2 / scale
+                      for name, m in (("local", local), ("bm", bm), ("fluidity", fluid))}
+        delta, delta_f = creep_chi2["local"] - creep_chi2["bm"], creep_chi2["local"] - creep_chi2["fluidity"]
         total += delta
-        per_case.append(f"{case['case']}: {delta:+.3g} (creep residual {local['creep_residual']:.3g} local against"
-                        f" {nonlocal_['creep_residual']:.3g} non-local; AIC {local['aic']:.4g}, {nonlocal_['aic']:.4g},"
-                        f" Bonamy-Mills {r['bonamy_mills']['aic']:.4g})")
+        total_fluidity += delta_f
+        ranking = sorted((("Bonamy-Mills", bm["aic"]), ("local mu(I)", local["aic"]), ("non-local fluidity", fluid["aic"])),
+                         key=lambda kv: kv[1])
+        per_case.append(f"{case['case']}: local minus Bonamy-Mills {delta:+.3g}, local minus fluidity {delta_f:+.3g}"
+                        f" (creep residuals {local['creep_residual']:.3g}, {bm['creep_residual']:.3g},"
+                        f" {fluid['creep_residual']:.3g}); by AIC " + " < ".join(n for n, _ in ranking))
     verdict = "holds" if total > tol else ("fails" if total < -tol else "inconclusive")
-    evidence = (f"summed chi2 of the creep rows, local mu(I) minus non-local fluidity, each in units of its case's better"
-                f" reduced chi2 = {total:+.3g} over {len(items)} case(s); " + "; ".join(per_case) + _left_out(left))
-    criterion = (f"the creep needs a non-local model when local mu(I) fits the creep rows worse than non-local fluidity by"
-                 f" more than {tol:g} in summed chi2 (creep_nonlocal_delta_chi2); it does not when the difference is"
-                 f" below -{tol:g}")
+    evidence = (f"summed creep chi2, local mu(I) minus the paper's non-local model, each in units of its case's best"
+                f" reduced chi2 = {total:+.3g} over {len(items)} case(s) (local mu(I) minus non-local fluidity:"
+                f" {total_fluidity:+.3g}); " + "; ".join(per_case) + _left_out(left))
+    criterion = (f"the creep needs a non-local model when local mu(I) fits the creep rows worse than the paper's"
+                 f" model by more than {tol:g} in summed chi2 (creep_nonlocal_delta_chi2), and does not when the"
+                 f" difference is below -{tol:g}; non-local fluidity is ranked beside them")
     return _row(claim, settings, verdict=verdict, measured=total, tolerance=tol, criterion=criterion, evidence=evidence,
                 decide_with="more cases with contact stress" if verdict == "inconclusive" else "",
-                details={"per_case": {c["case"]: r for c, r in items}})
+                details={"per_case": {c["case"]: r for c, r in items}, "local_minus_fluidity": total_fluidity},
+                domain=domain_text([c for c, _ in items]))
 
 
 CLAIMS: dict[str, Claim] = {c.claim_id: c for c in (
     Claim("creep_exponential", "in the static phase the velocity decays exponentially with depth", "Eq. 11",
-          "relative change of the decay rate of v across the creep window", "0", ("creep_curvature",),
-          ("fitted", "steady", "rolling"), judge_creep_exponential),
+          "beta of the creep's stretched exponential exp(-(d/l)^beta)", "1", ("creep_stretch",),
+          ("fitted", "steady", "rolling", "in_domain"), judge_creep_exponential,
+          ("lambda_small", "rolling")),
     Claim("creep_length", "the creep's decay length is lambda/2", "Eq. 11",
-          "creep decay length / (lambda/2) of the same fit", "1", ("creep_length",),
-          ("fitted", "steady", "rolling", "scale_separation"), judge_creep_length),
+          "creep decay length / (lambda/2), lambda from the layer's line at -R", "1", ("creep_length",),
+          ("fitted", "steady", "rolling", "in_domain"), judge_creep_length, ("lambda_small", "rolling")),
     Claim("layer_linear", "in the flowing layer the velocity is linear in depth", "Eq. 11",
-          "relative change of dv/dz across the layer", "0", ("layer_curvature",),
-          ("fitted", "steady", "rolling"), judge_layer_linear),
+          "relative change of dv/dz across [-R + lambda/2, -lambda/2]", "0", ("layer_curvature",),
+          ("fitted", "steady", "rolling", "in_domain"), judge_layer_linear, ("lambda_small", "rolling")),
     Claim("gamma0_vs_R", "the shear rate gamma0 does not depend on the layer thickness R", "Eq. 12",
-          "relative change of gamma0 over the R range", "0", ("gamma0_change",),
-          ("fitted", "steady", "rolling"), judge_gamma0_vs_R),
+          "relative change of the model's gamma0 over the R range", "0", ("gamma0_change",),
+          ("fitted", "steady", "rolling", "in_domain"), judge_gamma0_vs_R, ("lambda_small", "rolling")),
     Claim("gamma0_vs_theta", "gamma0 does not depend on the flow angle theta", "Eq. 12",
-          "relative change of gamma0 over the theta range", "0", ("gamma0_change",),
-          ("fitted", "steady", "rolling"), judge_gamma0_vs_theta),
+          "relative change of the model's gamma0 over the theta range", "0", ("gamma0_change",),
+          ("fitted", "steady", "rolling", "in_domain"), judge_gamma0_vs_theta, ("lambda_small", "rolling")),
     Claim("gamma0_vs_restitution", "gamma0 does not depend on the restitution of the grains", "Eq. 12",
-          "relative change of gamma0 over the restitution range", "0", ("gamma0_change",),
-          ("fitted", "steady", "rolling"), judge_gamma0_vs_restitution),
+          "relative change of the model's gamma0 over the restitution range", "0", ("gamma0_change",),
+          ("fitted", "steady", "rolling", "in_domain"), judge_gamma0_vs_restitution, ("lambda_small", "rolling")),
     Claim("theta_linear_in_omega", "theta = Phi_M + p Omega", "Eq. 14",
           "alpha in theta = Phi_M + p Omega^alpha", "1", ("eq14_exponent",),
-          ("steady", "rolling"), judge_theta_linear_in_omega),
-    Claim("R_scaling", "R = H (4 Omega / 3 gamma0)^(1/2)", "Eq. 17",
-          "exponents of Omega and H in R, and R / (H (4 Omega / 3 gamma0)^(1/2))", "1/2, 1 and 1",
+          ("steady", "rolling"), judge_theta_linear_in_omega, ("H_large", "rolling")),
+    Claim("R_scaling", "R = H (4 Omega / 3 gamma0)^(1/2), as R^2 + lambda R + lambda^2/2 = H^2 4 Omega / 3 gamma0"
+          " at finite lambda", "Eq. 17",
+          "exponents of Omega and H, and R over the finite-lambda prediction", "1/2, 1 and 1",
           ("eq17_omega_exponent", "eq17_H_exponent", "eq17_prefactor"),
-          ("fitted", "steady", "rolling", "scale_separation"), judge_R_scaling),
-    Claim("nu_two_plateaus", "the volume fraction has two plateaus joined over lambda, the bed's at nu_c*", "Eq. 10",
-          "transition length / lambda, and the bed plateau - 0.64", "1 and 0", ("nu_transition", "nu_bed"),
-          ("fitted", "steady", "rolling"), judge_nu_two_plateaus),
+          ("fitted", "steady", "rolling", "scale_separation"), judge_R_scaling, ("H_large", "rolling")),
+    Claim("nu_two_plateaus", "the volume fraction has two plateaus joined over lambda, the layer's at nu_l*/nu_c* of"
+          " the bed's", "Eq. 10",
+          "transition length / lambda, and layer plateau / bed plateau", "1 and 0.86", ("nu_transition", "nu_ratio"),
+          ("fitted", "steady", "rolling", "in_domain"), judge_nu_two_plateaus, ("lambda_small", "rolling")),
     Claim("temperature_constant", "the effective temperature is constant in the whole packing", "Eq. 4",
-          "ln(T_top / T_bottom) across the flowing layer", "0", ("temperature_log_span",),
-          ("fitted", "steady", "rolling"), judge_temperature_constant),
-    Claim("surface_shear", "the shear rate stays constant up to the free surface (Eq. 11), rather than falling to"
-          " zero over lambda (the full form of Eqs. 4, 5 and 8)", "Eq. 8 and 11",
-          "summed Delta AIC of the full form against Eq. 11", "> 0", ("surface_shear_delta_aic",),
-          ("fitted", "steady", "rolling"), judge_surface_shear),
-    Claim("creep_needs_nonlocal", "the creep needs a non-local rheology: local mu(I) fails in the creep where"
-          " non-local fluidity holds (Jop et al. 2006; Kamrin & Koval 2012)", "Eqs. 4-5 and 8",
-          "summed creep chi2 of local mu(I) minus non-local fluidity", "> 0", ("creep_nonlocal_delta_chi2",),
-          ("fitted", "steady", "rolling"), judge_creep_needs_nonlocal),
+          "none: the local temperature's span across the layer is reported", "-", ("temperature_log_span",),
+          ("fitted", "steady", "rolling"), judge_temperature_constant, ("rolling",)),
+    Claim("surface_shear", "the shear rate falls to zero over lambda below the free surface (the full model of"
+          " Eqs. 4, 5 and 8), where Eq. 11 keeps it constant", "Eq. 8 and 11",
+          "summed Delta AIC of the full form against Eq. 11", "< 0", ("surface_shear_delta_aic",),
+          ("fitted", "steady", "rolling"), judge_surface_shear, ("rolling",)),
+    Claim("creep_needs_nonlocal", "the creep needs a non-local rheology: local mu(I) fails in the creep where the"
+          " paper's non-local model holds (ranked beside non-local fluidity, Kamrin & Koval 2012)", "Eqs. 4-5 and 8",
+          "summed creep chi2 of local mu(I) minus the paper's model", "> 0", ("creep_nonlocal_delta_chi2",),
+          ("fitted", "steady", "rolling"), judge_creep_needs_nonlocal, ("rolling",)),
 )}
 """The claims of the model, keyed by claim id."""
 

@@ -100,9 +100,9 @@ def test_the_case_table_columns_are_the_documented_ones():
 
 def test_the_spread_over_analysis_variants_joins_the_systematic_error(tmp_path):
     """A variant whose theta and layer differ widens the intervals that rest on them."""
-    cases = [{"omega": w, "H": 20.0} for w in (0.01, 0.02, 0.03)]
-    nominal = write_synthetic_campaign(tmp_path / "nominal", cases, Truth(), seed=31)
-    other = write_synthetic_campaign(tmp_path / "other", cases, Truth(gamma0=0.6, phi_M_deg=35.0), seed=32)
+    cases = [{"omega": w, "H": 75.0} for w in (0.011, 0.014, 0.018)]  # R/lambda 3.5-4.8: the layer is measured
+    nominal = write_synthetic_campaign(tmp_path / "nominal", cases, Truth(gamma0=0.55, lam=2.8), seed=31)
+    other = write_synthetic_campaign(tmp_path / "other", cases, Truth(gamma0=0.6, lam=2.8, phi_M_deg=36.0), seed=32)
     rows = read_case_table(nominal)
     variants = {r["case"]: r["profiles"] for r in read_case_table(other)}
     with_variants = [{**r, "variants": [variants[r["case"]]]} for r in rows]
@@ -114,7 +114,7 @@ def test_the_spread_over_analysis_variants_joins_the_systematic_error(tmp_path):
     for name, case in widened.items():
         slope = case["shapes"]["layer_slope"]
         assert slope["analysis_sys_err"] > 0.01  # gamma0 0.55 against 0.6: half the spread is 0.025
-        assert slope["sys_err"] > plain[name]["shapes"]["layer_slope"]["sys_err"]
+        assert slope["sys_err"] > plain[name]["shapes"]["layer_slope"]["sys_err"] == 0.0  # no window systematic
         assert case["theta_analysis_err_deg"] > 0.3
         assert [v["profiles"] for v in case["variants"]] == [str(tmp_path / "other" / variants[name])]
 

@@ -12,7 +12,8 @@ def covered():
     return interval_coverage(20, seed0=100).set_index("measure")
 
 
-@pytest.mark.parametrize("measure", ["layer_curvature", "creep_curvature", "creep_length_ratio", "layer_slope"])
+@pytest.mark.parametrize("measure", ["layer_curvature", "creep_curvature", "creep_stretch", "creep_length_ratio",
+                                     "creep_over_layer_lambda", "layer_slope"])
 def test_the_95_percent_intervals_cover_the_truth(covered, measure):
     row = covered.loc[measure]
     assert row["cases"] >= 18
@@ -21,7 +22,8 @@ def test_the_95_percent_intervals_cover_the_truth(covered, measure):
 
 def test_the_intervals_are_narrow_enough_to_decide(covered):
     assert covered.loc["creep_length_ratio", "median_half_width_95"] < 0.15
-    assert covered.loc["layer_slope", "median_half_width_95"] < 0.1 * 0.55
+    assert covered.loc["layer_slope", "median_half_width_95"] < 0.1 * 0.63
+    assert covered.loc["creep_stretch", "median_half_width_95"] < 0.25  # decides |beta - 1| against creep_stretch
 
 
 def test_the_relative_curvature_is_exact_on_a_parabola():

@@ -17,6 +17,9 @@ PRECISE = {"relative_error": 0.005, "theta_err_deg": 0.05, "floor": 5e-5}
 RATES = [{"omega": w, "H": 20.0} for w in (0.01, 0.015, 0.02, 0.03, 0.035)]  # Froude <= 0.03: flat surface
 SIZES = [{"omega": 0.02, "H": h} for h in (15.0, 30.0)]
 RESTITUTIONS = [{"omega": 0.02, "H": 20.0, "restitution": e} for e in (0.3, 0.9)]
+PAPER = {"gamma0": 0.63, "lam": 2.8}
+IN_DOMAIN_RATES = [{"omega": w, "H": 75.0} for w in (0.008, 0.011, 0.014, 0.018)]  # R/lambda 3-5
+NEEDS_DOMAIN = [c for c, claim in CLAIMS.items() if "in_domain" in claim.needs]
 
 
 def _judge(tmp_path_factory, cases, truth, seed=1):
@@ -42,11 +45,22 @@ def test_every_claim_of_the_table_is_judged_with_every_column(model_true):
         assert row["verdict"] in ("holds", "fails", "inconclusive", "not tested")
 
 
-def test_a_precise_model_true_campaign_holds_every_claim(model_true):
-    """Every claim holds, but the rivals' comparison, which needs the contact stress the synthetic profiles lack."""
-    verdicts, _ = model_true
-    expected = {**dict.fromkeys(CLAIMS, "holds"), "creep_needs_nonlocal": "not tested"}
-    assert {k: v["verdict"] for k, v in verdicts.items()} == expected
+def test_a_precise_model_true_campaign_of_small_drums_fails_nothing_the_model_says(model_true):
+    """R/lambda 1-2: the claims that need lambda << R are not tested; Eq. 14 and Eq. 17 at finite lambda hold.
+
+    surface_shear fails because this truth is Eq. 11, whose shear stays constant up to the surface,
+    where the full model has it fall to zero; the rivals need contact stress the profiles lack.
+    """
+    verdicts, result = model_true
+    inside = sorted(c["case"] for c in result["cases"] if c["R_over_lambda"] >= 3.0)
+    assert inside == ["case04_omega0.035_H20", "case06_omega0.02_H30"]  # the others have R/lambda 1-2.9
+    for claim in NEEDS_DOMAIN:
+        assert verdicts[claim]["verdict"] in ("holds", "not tested"), claim
+        assert verdicts[claim]["domain"] == "no case" or verdicts[claim]["domain"].startswith("R/lambda 3")
+    assert verdicts["theta_linear_in_omega"]["verdict"] == "holds"
+    assert verdicts["R_scaling"]["verdict"] == "holds"
+    assert verdicts["surface_shear"]["verdict"] == "fails"
+    assert verdicts["temperature_constant"]["verdict"] == verdicts["creep_needs_nonlocal"]["verdict"] == "not tested"
     assert "turn on output.contacts" in verdicts["creep_needs_nonlocal"]["evidence"]
 
 
@@ -65,17 +79,20 @@ def test_the_committed_stress_profiles_say_the_creep_needs_a_nonlocal_model(tmp_
 
 def test_a_model_true_campaign_in_the_full_form_prefers_the_full_form(tmp_path_factory):
     verdicts, result = _judge(tmp_path_factory, RATES, Truth(form="full", lam=1.2, **PRECISE), seed=3)
-    assert verdicts["surface_shear"]["verdict"] == "fails"
+    assert verdicts["surface_shear"]["verdict"] == "holds"  # the full model's fall of the shear near the surface
     assert verdicts["surface_shear"]["measured"] < -Settings().surface_shear_delta_aic
     assert {c["form_used"] for c in result["cases"]} == {"full"}
-    assert verdicts["creep_exponential"]["verdict"] == "holds"
 
 
-def test_gamma0_rising_30_percent_with_omega_fails_its_independence(tmp_path_factory):
-    verdicts, _ = _judge(tmp_path_factory, RATES, Truth(gamma0_rise=0.3, **PRECISE), seed=4)
-    assert verdicts["gamma0_vs_R"]["verdict"] == "fails"
-    assert verdicts["gamma0_vs_theta"]["verdict"] == "fails"
-    assert verdicts["gamma0_vs_R"]["measured"] == pytest.approx(0.3, abs=0.1)
+def test_gamma0_rising_30_percent_with_omega_at_one_H_is_measured_but_not_given_to_R_or_theta(tmp_path_factory):
+    """At one H, R and theta both rise with Omega: the change is seen, and the confounding named."""
+    verdicts, _ = _judge(tmp_path_factory, IN_DOMAIN_RATES, Truth(gamma0_rise=0.3, **PAPER, **PRECISE), seed=4)
+    for claim in ("gamma0_vs_R", "gamma0_vs_theta"):
+        row = verdicts[claim]
+        assert row["verdict"] == "inconclusive", row["evidence"]
+        # the 0.008 case sits just below R/lambda = 3: the rise over 0.011-0.018 is 0.3 * 0.7 = 0.21
+        assert row["measured"] == pytest.approx(0.21, abs=0.08)
+        assert "move together" in row["evidence"] and "vary H at one Omega" in row["decide_with"]
 
 
 def test_theta_curved_in_omega_fails_eq14(tmp_path_factory):
@@ -94,9 +111,14 @@ def test_R_as_omega_to_the_quarter_fails_eq17(tmp_path_factory):
     assert "not tested: exponent of H" in row["evidence"]
 
 
-def test_a_temperature_falling_through_the_layer_fails_its_constancy(tmp_path_factory):
-    verdicts, _ = _judge(tmp_path_factory, RATES[:3], Truth(temperature_log_span=2.0, **PRECISE), seed=7)
-    assert verdicts["temperature_constant"]["verdict"] == "fails"
+def test_a_temperature_falling_through_the_layer_is_reported_not_judged(tmp_path_factory):
+    """The paper's T is a global effective temperature: the local span is an observation."""
+    verdicts, _ = _judge(tmp_path_factory, IN_DOMAIN_RATES[:3], Truth(temperature_log_span=2.0, **PAPER, **PRECISE),
+                         seed=7)
+    row = verdicts["temperature_constant"]
+    assert row["verdict"] == "not tested" and "global effective temperature" in row["evidence"]
+    spans = [t["value"] for t in row["details"]["per_case"].values()]
+    assert spans and all(v == pytest.approx(2.0, abs=0.3) for v in spans)
 
 
 def test_a_case_whose_surface_is_not_flat_is_left_out_with_its_froude_number(tmp_path_factory):
@@ -129,11 +151,13 @@ def test_a_case_without_a_theta_error_is_left_out_of_eq14_and_the_rest_still_wei
 
 def test_restitution_is_judged_only_at_one_omega_and_one_H(tmp_path_factory):
     """Cases at other rates do not enter the restitution test, whatever their restitution."""
-    cases = RESTITUTIONS + [{"omega": 0.02, "H": 20.0}, {"omega": 0.035, "H": 20.0, "restitution": 0.1}]
-    verdicts, _ = _judge(tmp_path_factory, cases, Truth(**PRECISE), seed=10)
+    cases = [{"omega": 0.014, "H": 75.0, "restitution": e} for e in (0.3, 0.9)]
+    cases += [{"omega": 0.014, "H": 75.0}, {"omega": 0.018, "H": 75.0, "restitution": 0.1}]
+    verdicts, _ = _judge(tmp_path_factory, cases, Truth(**PAPER, **PRECISE), seed=10)
     row = verdicts["gamma0_vs_restitution"]
     assert row["details"]["x"] == pytest.approx([0.3, 0.9, 0.6])
-    assert "3 cases, 3 values" in row["evidence"]
+    assert "3 cases in the domain, 3 values" in row["evidence"]
+    assert row["verdict"] == "holds"
 
 
 def test_settings_come_from_a_config_block_and_bad_names_are_refused():
@@ -154,19 +178,24 @@ def test_the_concave_creep_of_the_committed_paper_scale_profile_is_seen(tmp_path
     table.write_text(f"case,profiles,omega,H\npaper_check,{profile},0.004,75\n")
     result = judge_campaign(read_case_table(table))
     row = {v["claim_id"]: v for v in result["verdicts"]}["creep_exponential"]
-    assert row["verdict"] == "fails"
-    assert row["measured"] < -0.3  # the decay rate grows with depth: ln v is concave
+    shapes = result["cases"][0]["shapes"]
+    assert shapes["creep_curvature"]["value"] < -0.3  # the decay rate grows with depth: ln v is concave
+    assert shapes["creep_stretch"]["value"] > 1.0  # a stretched exponential steeper than Eq. 11's
+    # at R/lambda = 1.9 the claim is outside its domain: measured, not judged
+    assert row["verdict"] == "not tested" and "R/lambda" in row["evidence"]
 
 
 def test_what_would_decide_costs_whole_runs_of_new_seeds():
-    """New seeds cost whole runs (fill and transient included), not the averaging share of the cases used."""
+    """New seeds cost whole runs (the runner's cpu_time_s), sized for 80% power at the measured effect."""
     from drumflow.campaign.statistics import Estimate
-    from drumflow.campaign.verdicts import _decide
+    from drumflow.campaign.verdicts import decide_cost
 
-    # 0.05 from the tolerance boundary with a statistical error of 0.05: the variance must fall by
-    # 0.05**2 / (0.05 / 1.96)**2 = 3.84, so k rounds to 3.8 and the cost is 2.84 x 3 core-hours.
-    cases = [{"cpu_s": 3600.0, "average_fraction": 0.5}, {"cpu_s": 7200.0, "average_fraction": 0.5}]
-    text = _decide(Estimate(0.15, 0.05, 0.0), 0.0, 0.1, cases)
-    assert text.startswith("3.8 times the seeds of the 2 case(s) used")
-    assert "about 8.5 core-hours more" in text
-    assert "averaging longer shrinks only the time-averaging part" in text
+    # 0.05 from the tolerance boundary with a statistical error of 0.05: 80% power needs
+    # (1.95996 + 0.84162)^2 = 7.849 times the seeds, 6.849 x (1 + 2) core-hours more.
+    cases = [{"cpu_s": 3600.0}, {"cpu_s": 7200.0}]
+    text = decide_cost(Estimate(0.15, 0.05, 0.0), 0.0, 0.1, cases)
+    assert text.startswith("7.8 times the seeds of the 2 case(s) used")
+    assert "about 21 core-hours more" in text
+    assert "80% power" in text
+    # a systematic error as large as the distance: no number of seeds decides
+    assert decide_cost(Estimate(0.15, 0.05, 0.03), 0.0, 0.1, cases).startswith("no number of seeds decides")
