@@ -1,4 +1,4 @@
-"""Size a campaign before it runs: particle-steps, core-hours and R/lambda per case.
+"""Size the paper-drum campaign before it runs, and collect its finished cases into the committed record.
 
 For each case of a workflow config (``config/paper_domain.yaml`` by
 default) this prints what ``python -m dem_cases check`` would, in one table:
@@ -11,10 +11,20 @@ gamma0 measured on this drum. Cases that share a fill (``dem_cases.fills``)
 count their fill once. It ends with the campaign's total against the budget
 and exits 1 when the campaign does not fit it.
 
+``--collect WORKDIR`` copies every finished case of the campaign run in
+WORKDIR (its profile CSV and sidecar, its stress profile, its analysis
+variants, its ``scene.json`` and ``diagnostics.json``) into
+``OUT/cases/<case>/`` and writes ``OUT/cases.csv``, the case table
+``python -m drumflow judge`` reads, with each case's ``cpu_s`` (the
+runner's ``cpu_time_s``) and ``particle_steps``. A case is finished when its
+LIGGGHTS run and its profiles are; the others are named and left out.
+
 Usage::
 
     .venv/bin/python benchmarks/paper_domain.py --size [--config config/paper_domain.yaml]
         [--rate 1.6e6] [--budget-core-hours 4] [--cores 2]
+    .venv/bin/python benchmarks/paper_domain.py --collect WORKDIR [-o benchmarks/results/paper_domain]
+    .venv/bin/python -m drumflow judge benchmarks/results/paper_domain/cases.csv -o benchmarks/results/paper_domain
 
 The rate is LIGGGHTS' particle-steps per core-second while the bed flows
 (``benchmarks/dem_throughput.py --from-run`` on a flowing restart,
@@ -76,9 +86,69 @@ def size_campaign(config_path: Path, rate: float, lam: float, gamma0: float) -> 
     return rows, total
 
 
+def collect_campaign(workdir: Path, config_path: Path, outdir: Path) -> tuple[list[dict], list[str]]:
+    """Copy the finished cases of the campaign in `workdir` into `outdir` and write its case table.
+
+    Returns the case table's rows and the names of the cases left out, each with why.
+    """
+    import shutil
+
+    from drumflow.campaign.cases import scene_family
+    from drumflow.campaign.judge import write_case_table
+    from drumflow_base.run_record import RunRecordError, read_diagnostics
+
+    checked = load_campaign_config(config_path, base_dir=config_path.resolve().parent.parent)
+    results = workdir / "results"
+    rows, missing = [], []
+    for name, case in sorted(checked["cases"].items()):
+        plain = results / "coarse_grain_profiles" / name / "profiles.csv"
+        stress = results / "coarse_grain_stress" / name / "profiles.csv"
+        diagnostics = results / "run_liggghts" / name / "diagnostics.json"
+        if not (plain.is_file() and plain.with_suffix(".json").is_file() and diagnostics.is_file()):
+            missing.append(f"{name}: its run or its profiles are not finished")
+            continue
+        try:
+            run = read_diagnostics(diagnostics)
+        except RunRecordError as exc:
+            missing.append(f"{name}: {exc}")
+            continue
+        folder = outdir / "cases" / name
+        folder.mkdir(parents=True, exist_ok=True)
+        copies = {plain: "profiles.csv", plain.with_suffix(".json"): "profiles.json", diagnostics: "diagnostics.json",
+                  results / "render_deck" / name / "scene.json": "scene.json"}
+        if stress.is_file() and stress.with_suffix(".json").is_file():
+            copies.update({stress: "stress.csv", stress.with_suffix(".json"): "stress.json"})
+        variants = []
+        for variant in sorted(checked["config"].get("analysis_variants") or {}):
+            path = results / "coarse_grain_variant" / name / variant / "profiles.csv"
+            if path.is_file() and path.with_suffix(".json").is_file():
+                copies.update({path: f"{variant}.csv", path.with_suffix(".json"): f"{variant}.json"})
+                variants.append(f"cases/{name}/{variant}.csv")
+        for source, target in copies.items():
+            if source.is_file():
+                shutil.copyfile(source, folder / target)
+        judged = "stress.csv" if (folder / "stress.csv").is_file() else "profiles.csv"
+        data = run.data
+        steps = None
+        if data.get("particle_steps_per_second") and data.get("liggghts_loop_time_s"):
+            steps = round(float(data["particle_steps_per_second"]) * float(data["liggghts_loop_time_s"]))
+        rows.append({"case": name, "profiles": f"cases/{name}/{judged}", "omega": case.omega, "H": case.radius,
+                     "restitution": case.scene.grains.restitution, "series": case.series,
+                     "family": scene_family(case.scene.to_dict()), "cpu_s": run.cpu_time_s,
+                     "particle_steps": steps, "variants": variants or None, "flow_regime": run.flow_regime})
+    if rows:
+        write_case_table(outdir / "cases.csv", rows)
+    return rows, missing
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--size", action="store_true", required=True, help="size the campaign (the only mode)")
+    mode = parser.add_mutually_exclusive_group(required=True)
+    mode.add_argument("--size", action="store_true", help="size the campaign before it runs")
+    mode.add_argument("--collect", type=Path, metavar="WORKDIR",
+                      help="copy the finished cases of the campaign run in WORKDIR and write their case table")
+    parser.add_argument("-o", "--output", type=Path, default=HERE / "results/paper_domain",
+                        help="where --collect writes (default benchmarks/results/paper_domain)")
     parser.add_argument("--config", type=Path, default=HERE.parent / "config/paper_domain.yaml")
     parser.add_argument("--rate", type=float, default=1.6e6,
                         help="LIGGGHTS particle-steps per core-second while the bed flows")
@@ -96,6 +166,23 @@ def main(argv=None) -> int:
     if args.cores < 1:
         print(f"paper_domain.py: --cores={args.cores}: allowed: an integer >= 1", file=sys.stderr)
         return 2
+    if args.collect is not None:
+        if not (args.collect / "results").is_dir():
+            print(f"paper_domain.py: --collect {args.collect}: no results/ folder (run the campaign there first)",
+                  file=sys.stderr)
+            return 2
+        try:
+            rows, missing = collect_campaign(args.collect, args.config, args.output)
+        except (CampaignError, OSError) as exc:
+            print(f"paper_domain.py: {exc}", file=sys.stderr)
+            return 2
+        for line in missing:
+            print(f"left out: {line}", file=sys.stderr)
+        if not rows:
+            print(f"paper_domain.py: --collect {args.collect}: no finished case", file=sys.stderr)
+            return 2
+        print(f"{len(rows)} case(s) into {args.output / 'cases.csv'}")
+        return 0
     try:
         rows, total = size_campaign(args.config, args.rate, args.lam, args.gamma0)
     except (CampaignError, OSError) as exc:

@@ -30,7 +30,9 @@ One row per case:
   quantity over them is added to its systematic error; ``flow_regime``: the
   regime the run was measured in (dem_cases.diagnostics: static, avalanching,
   rolling, cataracting, centrifuging), which decides the ``rolling``
-  precondition when given (the Froude number decides it otherwise).
+  precondition when given (the Froude number decides it otherwise);
+  ``particle_steps``: the grains times the steps LIGGGHTS ran for the case
+  (a record of its cost, with ``cpu_s``).
 
 Each case is fitted in both forms (:func:`model.fit_profile_file`), its
 shapes are measured (:mod:`drumflow.campaign.shapes`), its preconditions
@@ -64,10 +66,11 @@ __all__ = ["CASE_COLUMNS", "assemble_case_table", "averaged_fraction", "judge_ca
 
 REQUIRED = ("case", "profiles", "omega", "H")
 OPTIONAL = ("restitution", "series", "family", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s",
-            "average_fraction", "variants", "flow_regime")
+            "average_fraction", "variants", "flow_regime", "particle_steps")
 CASE_COLUMNS = REQUIRED + OPTIONAL
 """The columns of a case table, the required first."""
-_NUMBERS = ("omega", "H", "restitution", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s", "average_fraction")
+_NUMBERS = ("omega", "H", "restitution", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s", "average_fraction",
+            "particle_steps")
 PROFILE_FIELDS = ("z", "velocity_rel", "velocity_rel_err", "volume_fraction", "volume_fraction_err", "temperature")
 
 H_RANGE = (1.0, 1e5)
@@ -89,6 +92,7 @@ RANGES = {
                                            " falling half its diameter, or no creep is left to measure"),
     "cpu_s": (0.0, True, 1e12, False, "CPU seconds of one run, below 3e4 core-years"),
     "average_fraction": (0.0, True, 1.0, True, "a share of the run's steps"),
+    "particle_steps": (0.0, True, 1e18, False, "the grains times the steps of one run (a record only)"),
 }
 """The range of each number of a case table, and why: a value outside is refused before any fit."""
 
