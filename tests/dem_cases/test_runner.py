@@ -304,10 +304,20 @@ def test_the_lock_dies_with_its_holder_even_by_sigkill(smoke_rundir):
 
 
 def test_the_lock_is_taken_once_per_process(smoke_rundir):
-    with run_lock(smoke_rundir), run_lock(smoke_rundir):
-        pass
+    """Nested in one process the lock is held once: the inner block neither blocks nor releases the outer's."""
+    code = ("import sys; from dem_cases.runner import run_lock\n"
+            "try:\n    with run_lock(sys.argv[1]):\n        print('took it')\n"
+            "except Exception as exc:\n    print(type(exc).__name__)\n")
+
+    def other_process():
+        return subprocess.run([sys.executable, "-c", code, str(smoke_rundir)], capture_output=True, text=True,
+                              check=True).stdout.strip()
+
     with run_lock(smoke_rundir):
-        pass
+        with run_lock(smoke_rundir):
+            assert (smoke_rundir / "run.lock").read_text() == f"{os.getpid()}\n"
+        assert other_process() == "RunError"  # still held after the inner block
+    assert other_process() == "took it"  # released with the outer block
 
 
 def test_thermo_lines_that_never_reached_the_log_are_found(tmp_path):

@@ -5,13 +5,15 @@ import importlib
 
 import pytest
 
-MODULES = ["model.equations", "model.fitting", "model.profile_fit", "model.regimes", "model.synthetic", "model.cli"]
+MODULES = ["model.equations", "model.fitting", "model.profile_fit", "model.regimes", "model.synthetic"]
+"""The model modules that document their API by examples; tests/test_doctests.py runs every package's."""
 
 
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
     module = importlib.import_module(name)
     result = doctest.testmod(module, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    assert result.attempted > 0, f"{name} shows no example"
     assert result.failed == 0
 
 
