@@ -249,7 +249,7 @@ def _open_evidence(driver, where, table: dict, wait_for) -> dict:
 
 
 def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chromium",
-                 chromedriver: str = "chromedriver", views: tuple | None = None) -> dict:
+                 chromedriver: str = "chromedriver", views: tuple | None = None, landing: bool = True) -> dict:
     """Open a Snakemake report in headless Chromium as a reader would, and screenshot what it shows.
 
     The check opens the report, checks the front page's verdict table
@@ -275,6 +275,10 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
         The views to open, from :data:`VIEWS` and :data:`RIVAL_VIEWS`; default
         every view of :data:`VIEWS`, and those of :data:`RIVAL_VIEWS` when the
         menu has a ``Rivals`` category.
+    landing : bool
+        Check the front page's verdict table (False for the report of a
+        partial run, made before rule plot_campaign: its front page says the
+        verdicts are not judged yet).
 
     Returns
     -------
@@ -314,11 +318,12 @@ def check_report(report_html, screenshot_dir, *, case: str, chromium: str = "chr
         wait_for("return !!document.querySelector('#app nav') && document.body.textContent.includes('Results')",
                  "the menu")
         run(_CLICK_JS)
-        wait_for("return !!__drumflow.verdictTable()", "the verdict table on the front page (#drumflow-verdicts)")
-        _screenshot(driver, screenshot_dir / "report-landing.png")
-        seen["landing"] = {**run("return __drumflow.shown()"), "verdicts": run("return __drumflow.verdictTable()")}
-        seen["landing-evidence"] = _open_evidence(driver, report_html, seen["landing"]["verdicts"], wait_for)
-        _screenshot(driver, screenshot_dir / "report-landing-evidence.png")
+        if landing:
+            wait_for("return !!__drumflow.verdictTable()", "the verdict table on the front page (#drumflow-verdicts)")
+            _screenshot(driver, screenshot_dir / "report-landing.png")
+            seen["landing"] = {**run("return __drumflow.shown()"), "verdicts": run("return __drumflow.verdictTable()")}
+            seen["landing-evidence"] = _open_evidence(driver, report_html, seen["landing"]["verdicts"], wait_for)
+            _screenshot(driver, screenshot_dir / "report-landing-evidence.png")
         def open_menu(entries: list[str]) -> str | None:
             """Click through the menu from home; the entry that was missing, if one was.
 

@@ -155,8 +155,10 @@ def test_the_rivals_views_of_the_report_show_in_chromium(campaign, chromium):
     report = run_snakemake(workdir, f"results/rank_rivals/{CAMPAIGN}/comparison.csv", "--report", "results/report.html",
                            "--cores", "1", "--configfile", str(workdir / "config.yaml"))
     assert report.returncode == 0, report.stdout[-3000:]
+    # a partial run's report: the front page says the verdicts are not judged yet, so only the views are checked
+    assert "The verdicts are not judged yet" in (workdir / "results" / "report.html").read_text()
     seen = check_report(workdir / "results" / "report.html", workdir / "results", case=CONTACTS, chromium=chromium,
-                        views=RIVAL_VIEWS)
+                        views=RIVAL_VIEWS, landing=False)
     assert seen["rivals-comparison"]["frames"] and seen["rivals-profiles"]["images"]
     assert seen["rivals-mu-of-i"]["images"]
     assert (workdir / "results" / "report-rivals-profiles.png").stat().st_size > 10_000

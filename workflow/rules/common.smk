@@ -4,6 +4,7 @@
 # filled in), then every case's scene (dem_cases.spec), by the library's own
 # check (drumflow.campaign.cases.check_campaign_config).
 import math
+import os
 import re
 
 from snakemake.exceptions import WorkflowError
@@ -23,6 +24,10 @@ CASES = CHECKED["cases"]
 
 CAMPAIGN = config["campaign"]["name"]
 VARIANTS = sorted(config.get("analysis_variants", {}))
+
+LANDING = f"results/plot_campaign/{CAMPAIGN}/landing.html"
+"""The report's front-page verdict table (rule plot_campaign); workflow.rst includes it only once it exists."""
+config["report_landing"] = LANDING if os.path.exists(LANDING) else ""
 
 FILLS = (
     group_by_fill({name: case.scene for name, case in CASES.items()})

@@ -67,7 +67,7 @@ def test_a_number_out_of_its_range_is_one_line_naming_file_line_column_and_range
 
 def test_every_number_the_judge_reads_has_a_range():
     assert set(RANGES) == {"omega", "H", "restitution", "theta_deg", "theta_err_deg", "noise_floor", "cpu_s",
-                           "average_fraction"}
+                           "average_fraction", "particle_steps"}
 
 
 def test_the_edges_of_each_range_that_are_allowed_are_read(tmp_path):
