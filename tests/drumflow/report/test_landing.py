@@ -200,11 +200,14 @@ def test_the_parameter_table_takes_the_judges_R_over_lambda_and_a_dash_without_a
 
 
 def test_the_front_page_takes_in_the_fragment_the_rule_writes():
-    """workflow.rst's raw directive reads the file that plot_campaign writes, by the same path."""
+    """workflow.rst's raw directive reads the file that plot_campaign writes, by the path common.smk gives it."""
     rst = (REPO / "workflow" / "report" / "workflow.rst").read_text()
     rule = (REPO / "workflow" / "rules" / "report.smk").read_text()
+    common = (REPO / "workflow" / "rules" / "common.smk").read_text()
     assert rst.index(".. raw:: html") < rst.index("Each case was rendered")  # the table first
-    assert ('   :file: results/plot_campaign/{{ snakemake.config["campaign"]["name"] }}/landing.html' in rst)
+    assert '   :file: {{ snakemake.config["report_landing"] }}' in rst
+    assert 'LANDING = f"results/plot_campaign/{CAMPAIGN}/landing.html"' in common
+    assert 'config["report_landing"] = LANDING if os.path.exists(LANDING) else ""' in common
     assert 'landing="results/plot_campaign/{campaign}/landing.html"' in rule
     assert "verdict_landing(snakemake.input.verdicts, snakemake.output.landing)" in (
         REPO / "workflow" / "scripts" / "plot_campaign.py").read_text()
@@ -227,7 +230,7 @@ def _snakemake_page(folder: Path, landing_html: str, verdicts_html: Path) -> Pat
     fragment.write_text(landing_html)
 
     class Snakemake:
-        config = {"campaign": {"name": "demo"}}
+        config = {"campaign": {"name": "demo"}, "report_landing": "results/plot_campaign/demo/landing.html"}
 
     rst = (REPO / "workflow" / "report" / "workflow.rst").read_text()
     described = Environment().from_string(rst).render(snakemake=Snakemake, categories={}, files=[])
