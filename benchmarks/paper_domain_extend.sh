@@ -23,6 +23,6 @@ d["phases"] = {"fill": {"seconds": d["phases"]["fill"]["seconds"]},
                "average": {"until_error": d["phases"]["average"]["until_error"], "max": {"seconds": 4.8}}}
 yaml.safe_dump(d, open(f"{sys.argv[1]}.yaml", "w"))
 PY
-.venv/bin/python -m dem_cases render "$DST.yaml" -o "$DST.render"
+.venv/bin/python -m dem_cases render "$DST.yaml" -o "$DST.render" --dump-format binary
 for f in in.drum in.resume physics.lmp rotate.lmp scene.json; do cp "$DST.render/$f" "$DST/$f"; done
 .venv/bin/python -m dem_cases run "$DST" --np 1
