@@ -205,8 +205,6 @@ def decide_cost(est: Estimate, prediction: float, tolerance: float, cases: list[
     return _cost(cases, factor) + " for 80% power to reach holds or fails at the measured effect and scatter"
 
 
-_decide = decide_cost
-
 
 def domain_text(cases: list[dict]) -> str:
     """The domain a verdict was judged in: the range of R/lambda of its cases, e.g. ``R/lambda 3.3-4.3 (5 cases)``."""
@@ -249,8 +247,13 @@ def _judge_estimate(claim, settings, est, prediction, tolerance, cases, *, crite
     verdict = verdict_from_interval(est, prediction, tolerance)
     return _row(claim, settings, verdict=verdict, measured=est.value, uncertainty=est.half_width,
                 prediction=prediction, tolerance=tolerance, criterion=criterion,
-                decide_with=_decide(est, prediction, tolerance, cases) if verdict == "inconclusive" else "",
+                decide_with=decide_cost(est, prediction, tolerance, cases) if verdict == "inconclusive" else "",
                 evidence=evidence, details=details, domain=domain_text(cases))
+
+
+def _no_case_in_domain(cases) -> bool:
+    """Whether no case meets the in_domain precondition (R/lambda >= R_over_lambda_min)."""
+    return not any(c["preconditions"]["in_domain"]["ok"] for c in cases)
 
 
 def _outside_domain(claim, settings, cases, left, tolerance, prediction, what):
@@ -293,7 +296,7 @@ def _per_case_claim(claim, cases, settings, key, prediction, tolerance_name, wha
         values.append((case, _estimate(item), item))
     tolerance = getattr(settings, tolerance_name)
     if not values:
-        if "in_domain" in claim.needs and not any(c["preconditions"]["in_domain"]["ok"] for c in cases):
+        if "in_domain" in claim.needs and _no_case_in_domain(cases):
             return _outside_domain(claim, settings, cases, left, tolerance, prediction, what)
         return _row(claim, settings, verdict="not tested", tolerance=tolerance, prediction=prediction,
                     evidence=f"no case measures {what}{_left_out(left)}",
@@ -358,7 +361,7 @@ def _independence(claim, cases, settings, key, label, group_keys, vary_hint):
     left: list = []
     points = _gamma0_points(cases, claim, left)
     tolerance = settings.gamma0_change
-    if not points and "in_domain" in claim.needs and not any(c["preconditions"]["in_domain"]["ok"] for c in cases):
+    if not points and "in_domain" in claim.needs and _no_case_in_domain(cases):
         return _outside_domain(claim, settings, cases, left, tolerance, 0.0, f"gamma0 against {label}")
     groups: dict = {}
     for point in points:
@@ -633,7 +636,7 @@ def judge_R_scaling(cases, settings, claim):
                  " (R^2 + lambda R + lambda^2/2 = H^2 4 Omega / 3 gamma0), not only its lambda << R limit")
     decide = ""
     if verdict == "inconclusive":
-        decide = _decide(d_est, d_target, d_tol, best)
+        decide = decide_cost(d_est, d_target, d_tol, best)
     elif not_tested:
         decide = ("sweep drum.radius at one Omega (3 values of H or more inside H/R >= 3) to test the exponent of H"
                   if "exponent of H" in not_tested else "sweep drum.omega to test the exponent of Omega")
@@ -664,7 +667,7 @@ def judge_nu_two_plateaus(cases, settings, claim):
             ratios.append((case, _estimate(nu["layer_over_bed"])))
         per_case[case["case"]] = nu
     if not lengths:
-        if not any(c["preconditions"]["in_domain"]["ok"] for c in cases):
+        if _no_case_in_domain(cases):
             return _outside_domain(claim, settings, cases, left, settings.nu_transition, 1.0, "nu's two plateaus")
         return _row(claim, settings, verdict="not tested", evidence=f"no case's volume fraction was fitted{_left_out(left)}",
                     decide_with="fitted cases")
@@ -688,7 +691,7 @@ def judge_nu_two_plateaus(cases, settings, claim):
                  " the bed's plateau itself is reported, not judged")
     return _row(claim, settings, verdict=verdict, measured=est.value, uncertainty=est.half_width, prediction=target,
                 tolerance=tol, criterion=criterion, evidence=evidence,
-                decide_with=_decide(est, target, tol, [c for c, _ in lengths]) if verdict == "inconclusive" else "",
+                decide_with=decide_cost(est, target, tol, [c for c, _ in lengths]) if verdict == "inconclusive" else "",
                 details={"parts": {n: {**e.to_dict(), "verdict": v} for n, (e, _, _, v) in parts.items()},
                          "per_case": per_case}, domain=domain_text([c for c, _ in lengths]))
 
