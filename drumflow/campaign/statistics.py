@@ -1,4 +1,4 @@
-r"""The statistics behind the verdicts: intervals, weighted fits, goodness of fit, and what would decide.
+r"""The statistics behind the verdicts: intervals, weighted fits and goodness of fit (what would decide: drumflow_base.stats.power_factor).
 
 A verdict compares the 95% interval of a measured deviation from the model's
 prediction with a named tolerance (:func:`verdict_from_interval`): it
@@ -32,7 +32,6 @@ __all__ = [
     "Estimate",
     "birge_scale",
     "chi2_pvalue",
-    "decide_factor",
     "verdict_from_bounds",
     "verdict_from_interval",
     "weighted_line",
@@ -110,24 +109,6 @@ def verdict_from_interval(estimate: Estimate, prediction: float, tolerance: floa
     'inconclusive'
     """
     return verdict_from_bounds(*estimate.interval, prediction, tolerance)
-
-
-def decide_factor(estimate: Estimate, prediction: float, tolerance: float) -> float | None:
-    """By how much the statistical variance must shrink for the interval to clear the nearer tolerance boundary.
-
-    Averaging over k times as many seeds divides the statistical variance by
-    k; averaging k times longer does so only for the part of it that a run's
-    own time average shows (between seeds the gamma0 of the default drum
-    scatters some 1.45 times its claimed error, docs/verdicts.md). Returns None
-    when the systematic error alone keeps the interval across the boundary,
-    so that no amount of averaging decides.
-    """
-    distance = abs(abs(estimate.value - prediction) - tolerance) / Z95
-    if distance <= estimate.sys_err:
-        return None
-    if estimate.stat_err == 0.0:
-        return 1.0
-    return max(1.0, estimate.stat_err**2 / (distance**2 - estimate.sys_err**2))
 
 
 def weighted_mean(values: Sequence[float], errors: Sequence[float]) -> tuple[Estimate, float, int]:

@@ -12,7 +12,6 @@ from drumflow.campaign.statistics import (
     Estimate,
     birge_scale,
     chi2_pvalue,
-    decide_factor,
     verdict_from_interval,
     weighted_mean,
     weighted_polynomial,
@@ -44,14 +43,6 @@ def test_verdicts_from_the_interval(value, err, verdict):
 def test_a_tolerance_must_be_positive():
     with pytest.raises(ValueError, match="tolerance=0"):
         verdict_from_interval(Estimate(0.0, 1.0), 0.0, 0.0)
-
-
-def test_decide_factor_by_hand():
-    # estimate 0.05 +- 0.05 against +-0.1: the boundary is 0.05 away, 0.05/1.96 = 0.0255 in errors;
-    # the variance must fall by (0.05 / 0.0255)^2 = 3.84
-    assert decide_factor(Estimate(0.05, 0.05), 0.0, 0.1) == pytest.approx((0.05 / (0.05 / 1.959964)) ** 2, rel=1e-6)
-    # a systematic error of 0.03 > 0.0255: no averaging decides
-    assert decide_factor(Estimate(0.05, 0.05, 0.03), 0.0, 0.1) is None
 
 
 def test_weighted_mean_and_birge_by_hand():
