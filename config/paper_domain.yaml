@@ -1,25 +1,30 @@
 # The paper's drum inside the model's domain: the scene of config/paper.yaml
 # (H = 75 d, W = 2.33 d, half full of steel beads d = 3 mm, particle friction
-# tan(10 deg) = 0.176, rotating frictional end plates) at rates where the
-# model's finite-lambda flux (R^2 + lambda R + lambda^2/2 = R_17^2, with the
-# measured lambda ~ 2.8 d and gamma0 ~ 0.63) puts R/lambda >= 3:
-#   - three rates at H = 75 d, Omega = 0.0125-0.016 (Eq. 14, gamma0 against R,
-#     R against Omega^(1/2)); the Froude number Omega^2 H stays <= 0.019;
-#   - a second seed at Omega = 0.014 (the seed-to-seed scatter);
-#   - H = 60 d at Omega = 0.016 (R_scaling's exponent of H; R/lambda ~ 3.5);
-#   - frictionless end walls at Omega = 0.014 (the walls' share of theta);
-#   - contact lists in every case (creep_needs_nonlocal, about +5% CPU).
-# Every case runs at the advised time step (0.15 Rayleigh times), fills for
-# 1.5 s (at rest by 1.2 s, docs/benchmarks.md), turns 0.45 revolutions of
-# transient and averages until gamma0 is within 5% and theta within 1% at two
-# checks in a row, at most 3 s (172 sqrt(d/g)). The three seed-1 rotating-wall cases at
-# H = 75 d share one fill. From the fill the bed turns rigidly, avalanches
-# at about 0.17 revolutions with its centroid 49-51 deg from the vertical,
-# and relaxes over some 0.3 revolutions more: at 0.25 revolutions of
-# transient the H = 60 d case (run first, and kept as it ran) was still
-# drifting when its averaging ended, so the others turn 0.45.
+# tan(10 deg) = 0.176, rotating frictional end plates).
+#
+# Where the domain is on this drum (benchmarks/results/paper_domain/README.md,
+# the first campaign of 2026-12-21): at Omega = 0.0125-0.016 lambda was
+# 3.5-3.9 d, close to the paper's 3.62, and R/lambda stayed at 2.5-2.9. With
+# lambda = 3.8 d and gamma0 = 0.735 the finite-lambda flux relation
+# (R^2 + lambda R + lambda^2/2 = R_17^2) puts R/lambda = 3 near Omega = 0.017
+# at H = 75 d, and the rolling regime ends at the Froude number
+# Omega^2 H = 0.03, Omega = 0.02: the domain is the band Omega = 0.017-0.02.
+# So this campaign turns the drum at
+#   - Omega = 0.0187 from the fill, with seeds 1 and 2 (the seed-to-seed
+#     scatter), each filling the drum itself;
+#   - H = 90 d at Omega = 0.0176 from its own fill (Eq. 17's H; Froude 0.028);
+# and, branched from the steady bed of the seed-1 case at 0.0187 (a branched
+# transient, dem_cases.fills), H = 75 d at 0.0176 and 0.0198 and the
+# frictionless-end-wall case at 0.0187.
+# A case run from the fill turns rigidly, avalanches at about 0.17
+# revolutions and relaxes over some 0.4 more: it turns 0.65 revolutions of
+# transient and averages until it is steady (MSER-5 cuts less than half of
+# its rotating frames) with gamma0 within 5% and theta within 1% at two
+# checks in a row, at most 5 s (286 sqrt(d/g)).
+# Every case runs at the advised time step (0.15 Rayleigh times), with a
+# 0.75 d neighbour skin and contact lists (creep_needs_nonlocal).
 # Size it first with
-#   .venv/bin/python benchmarks/paper_domain.py --size --rate 1.5e6
+#   .venv/bin/python benchmarks/paper_domain.py --size --rate 1.8e6 --lam 3.8 --gamma0 0.735
 # run it with
 #   .venv/bin/snakemake --cores 2 --configfile config/paper_domain.yaml
 # and judge it again from its committed case table with
@@ -45,34 +50,26 @@ campaign:
     # --from-run on a flowing restart, docs/benchmarks.md).
     numerics.neighbor_skin: 0.75
     phases.fill: {seconds: 1.5}
-    phases.transient: {revolutions: 0.45}
-    phases.average: {until_error: {gamma0: 0.05, theta: 0.01}, max: {seconds: 3.0}}
+    phases.transient: {revolutions: 0.65}
+    phases.average: {until_error: {gamma0: 0.05, theta: 0.01}, max: {seconds: 5.0}}
     output.contacts: true
   groups:
     - scene: default
       label: h75
       sweep:
-        drum.omega: [0.0125, 0.014, 0.016]    # sqrt(g/d)
+        drum.omega: [0.0187]    # sqrt(g/d)
     - scene: default
       label: seed2
       set:
         seed: 2
       sweep:
-        drum.omega: [0.014]
+        drum.omega: [0.0187]
     - scene: default
-      label: h60
+      label: h90
       set:
-        drum.radius: 60.0
-        phases.transient: {revolutions: 0.25}    # as it ran: see above
+        drum.radius: 90.0
       sweep:
-        drum.omega: [0.016]
-    - scene: default
-      label: smooth
-      set:
-        drum.end_walls: frictionless
-        friction.particle_end_wall: 0.0
-      sweep:
-        drum.omega: [0.014]
+        drum.omega: [0.0176]
 
 dem:
   grains_per_rank: 100000    # one rank a case: two cases at a time on two cores
