@@ -61,16 +61,18 @@ def size_campaign(config_path: Path, rate: float, lam: float, gamma0: float) -> 
     share = checked["config"]["dem"].get("share_fills", True)
     keys: dict[str, list[str]] = {}
     for case in cases:
-        keys.setdefault(fill_key(case.scene), []).append(case.name)
+        if case.branch_from is None:  # a branched case starts from its parent's flowing bed, not a fill
+            keys.setdefault(fill_key(case.scene), []).append(case.name)
     rows, seen, total = [], set(), 0.0
     for case in cases:
         scene = case.scene
         schedule = plan_schedule(scene)
         grains = schedule.insertion.particle_count
         key = fill_key(scene, schedule)
-        shared = share and len(keys[key]) > 1
-        fill_counted = not (shared and key in seen)
-        seen.add(key)
+        shared = share and len(keys.get(key, ())) > 1 and case.branch_from is None
+        fill_counted = not (shared and key in seen) and case.branch_from is None
+        if case.branch_from is None:
+            seen.add(key)
         steps = schedule.transient + schedule.average + (schedule.fill if fill_counted else 0)
         core_hours = grains * steps / rate / 3600.0
         total += core_hours
@@ -81,7 +83,7 @@ def size_campaign(config_path: Path, rate: float, lam: float, gamma0: float) -> 
             "fill_steps": schedule.fill if fill_counted else 0, "transient_steps": schedule.transient,
             "average_steps_max": schedule.average, "core_hours": core_hours,
             "froude": scene.drum.omega**2 * scene.drum.radius, "R_17": R17, "R": R, "R_over_lambda": R / lam,
-            "fill": "shared" if shared else "own",
+            "fill": "branch" if case.branch_from else "shared" if shared else "own",
         })
     return rows, total
 

@@ -69,6 +69,14 @@ properties:
             set:
               description: scene fields fixed for this group
               $ref: "#/$defs/dotted_fields"
+            branch_from:
+              description: >
+                the name of a case of this campaign whose steady flowing bed every
+                case of this group starts from, at its fill step (a branched
+                transient, dem_cases.branches), instead of turning its own fill;
+                that case must share the grains and the drum (it may itself be branched, but no loop)
+              type: string
+              minLength: 1
             sweep:
               description: scene fields and their values; every combination is one case
               allOf:

@@ -59,6 +59,10 @@ class Case:
         alone (or in the seed) share it, and Eq. 14 is fitted per series,
         since Phi_M and p belong to one drum and one material. Named after
         its first case, without the Omega part.
+    branch_from : str or None
+        The case whose steady flowing bed this case starts from (its group's
+        ``branch_from``, :mod:`dem_cases.branches`); None for a case that
+        turns its own fill.
     """
 
     name: str
@@ -66,6 +70,7 @@ class Case:
     overrides: dict
     scene: Scene
     series: str
+    branch_from: str | None = None
 
     @property
     def omega(self) -> float:
@@ -228,13 +233,55 @@ def expand_campaign(campaign: Mapping, base_dir: str | Path = ".") -> list[Case]
                 raise SceneError(f"{exc} [scene {path}]") from None
             without_omega = {k: v for k, v in point.items() if k != "drum.omega"}
             label_of_series = series.setdefault(_series_key(scene), _case_name(f"{prefix}_{label}", without_omega))
-            cases.append(Case(name=name, scene_path=path, overrides=overrides, scene=scene, series=label_of_series))
+            cases.append(Case(name=name, scene_path=path, overrides=overrides, scene=scene, series=label_of_series,
+                              branch_from=group.get("branch_from")))
     names = [c.name for c in cases]
     repeated = sorted({n for n in names if names.count(n) > 1})
     if repeated:
         msg = f"campaign {prefix!r}: two cases would be named {repeated[0]!r}; give the groups distinct 'label's"
         raise CampaignError(msg)
+    _check_branches(cases, campaign["groups"])
     return cases
+
+
+def _check_branches(cases: list[Case], groups: list) -> None:
+    """Refuse a ``branch_from`` that names no case, itself, a loop of branches, or other grains or another drum.
+
+    A case may branch from a branched case (a chain of rates); the first of
+    the chain turns its own fill.
+    """
+    by_name = {case.name: case for case in cases}
+    for index, group in enumerate(groups):
+        parent_name = group.get("branch_from")
+        if parent_name is None:
+            continue
+        where = f"campaign.groups[{index}].branch_from"
+        parent = by_name.get(parent_name)
+        if parent is None:
+            msg = f"{where}: {parent_name!r} is not a case of this campaign (its cases: {', '.join(sorted(by_name))})"
+            raise CampaignError(msg)
+        chain, ancestor = [], parent
+        while ancestor is not None and ancestor.branch_from is not None:
+            if ancestor.name in chain:
+                msg = f"{where}: the branches {' <- '.join(chain)} come back to {ancestor.name!r}; one must turn its own fill"
+                raise CampaignError(msg)
+            chain.append(ancestor.name)
+            ancestor = by_name.get(ancestor.branch_from)
+        for case in cases:
+            if case.branch_from != parent_name:
+                continue
+            if case.name == parent_name:
+                raise CampaignError(f"{where}: case {case.name!r} cannot branch from itself")
+            a, b = parent.scene, case.scene
+            for field, mine, theirs in (("drum.radius", b.drum.radius, a.drum.radius),
+                                        ("drum.thickness", b.drum.thickness, a.drum.thickness),
+                                        ("drum.fill_fraction", b.drum.fill_fraction, a.drum.fill_fraction),
+                                        ("grains.diameter_m", b.grains.diameter_m, a.grains.diameter_m),
+                                        ("particle count", b.particle_count, a.particle_count)):
+                if mine != theirs:
+                    msg = (f"{where}: case {case.name!r} has {field} {mine!r} but {parent_name!r} has {theirs!r};"
+                           " a branch keeps the grains and the drum")
+                    raise CampaignError(msg)
 
 
 def advice_table(table: str | None, base_dir: str | Path = ".") -> Path:

@@ -74,3 +74,19 @@ def test_no_fill_is_shared_when_sharing_is_off(tmp_path, config):
     assert not [job for job in jobs if job["rule"] == "fill_drum"]
     runs = fills_of_runs(jobs)
     assert runs and not any(runs.values())
+
+
+def test_a_branched_case_runs_from_its_parents_diagnostics_and_fills_nothing(tmp_path):
+    config = yaml.safe_load((CONFIG_DIR / "smoke.yaml").read_text())
+    config["campaign"]["groups"] = [
+        {"scene": "smoke", "label": "a", "sweep": {"drum.omega": [0.02, 0.04]}},
+        {"scene": "smoke", "label": "b", "branch_from": "smoke_a_omega0.02", "sweep": {"drum.omega": [0.03]}},
+    ]
+    path = write_config(tmp_path / "config.yaml", campaign=config["campaign"])
+    jobs = dry_run(tmp_path, path)
+    fills = sorted(job["wildcards"] for job in jobs if job["rule"] == "fill_drum")
+    assert fills == ["fill=smoke_a_omega0.02"], "the branched case must not join the fill group"
+    runs = {job["wildcards"].removeprefix("case="): job for job in jobs if job["rule"] == "run_liggghts"}
+    assert "results/run_liggghts/smoke_a_omega0.02/diagnostics.json" in runs["smoke_b_omega0.03"]["input"]
+    assert not any(path.endswith("fill.json") for path in runs["smoke_b_omega0.03"]["input"])
+    assert not any("diagnostics.json" in path for path in runs["smoke_a_omega0.04"]["input"])

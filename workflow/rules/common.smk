@@ -29,8 +29,15 @@ LANDING = f"results/plot_campaign/{CAMPAIGN}/landing.html"
 """The report's front-page verdict table (rule plot_campaign); workflow.rst includes it only once it exists."""
 config["report_landing"] = LANDING if os.path.exists(LANDING) else ""
 
+CASE_PARENT = {
+    name: case.branch_from for name, case in CASES.items() if case.branch_from
+}
+"""Branched cases (a group's branch_from) to the finished case whose flowing bed they start from (dem_cases.branches)."""
+
 FILLS = (
-    group_by_fill({name: case.scene for name, case in CASES.items()})
+    group_by_fill(
+        {name: case.scene for name, case in CASES.items() if name not in CASE_PARENT}
+    )
     if config["dem"]["share_fills"]
     else {}
 )
@@ -114,7 +121,7 @@ def case_table():
                 "series": case.series,
                 "family": scene_family(case.scene.to_dict()),
                 "average_fraction": schedule.averaging_share(
-                    branched=name in CASE_FILL
+                    branched=name in CASE_FILL or name in CASE_PARENT
                 ),
             }
         )
@@ -136,6 +143,16 @@ def case_fill(wildcards):
     """The fill.json of the shared fill a case branches from; none for a case that fills the drum itself."""
     fill = CASE_FILL.get(wildcards.case)
     return [] if fill is None else expand(rules.fill_drum.output.fill, fill=fill)[0]
+
+
+def case_parent(wildcards):
+    """The diagnostics.json of the case a branched case starts from; none for a case that turns its own fill."""
+    parent = CASE_PARENT.get(wildcards.case)
+    return (
+        []
+        if parent is None
+        else expand(rules.run_liggghts.output.diagnostics, case=parent)[0]
+    )
 
 
 def fill_scene(wildcards):

@@ -1,5 +1,6 @@
 # DEM: render each case's LIGGGHTS deck, fill the drums that cases share, then run
-# each case (resumably, from its shared fill if it has one) on MPI ranks.
+# each case (resumably, from its shared fill if it has one, or from the flowing
+# bed of the case its group's branch_from names) on MPI ranks.
 
 
 rule render_deck:
@@ -55,6 +56,7 @@ rule run_liggghts:
     input:
         scene=rules.render_deck.output.scene,
         fill=case_fill,
+        parent=case_parent,
     output:
         diagnostics="results/run_liggghts/{case}/diagnostics.json",
     log:

@@ -82,6 +82,45 @@ def test_a_campaign_that_asks_for_advice_runs_each_case_at_the_advised_settings(
         expand_campaign(campaign, base_dir=tmp_path)
 
 
+def _branching(**child):
+    return {"name": "c", "groups": [
+        {"scene": "smoke", "label": "a", "sweep": {"drum.omega": [0.02]}},
+        {"scene": "smoke", "label": "b", "branch_from": "c_a_omega0.02", "sweep": {"drum.omega": [0.03, 0.04]}, **child},
+    ]}
+
+
+def test_a_branched_group_names_its_parent_in_every_case():
+    cases = {c.name: c for c in expand_campaign(_branching(set={"drum.end_walls": "frictionless", "friction.particle_end_wall": 0.0}))}
+    assert cases["c_a_omega0.02"].branch_from is None
+    assert cases["c_b_omega0.03"].branch_from == cases["c_b_omega0.04"].branch_from == "c_a_omega0.02"
+
+
+@pytest.mark.parametrize(("child", "message"), [
+    ({"branch_from": "c_x"}, r"groups\[1\]\.branch_from: 'c_x' is not a case of this campaign"),
+    ({"set": {"drum.radius": 12.0, "phases.fill": {"seconds": 1.2}}},
+     r"groups\[1\]\.branch_from: case 'c_b_omega0.03' has drum.radius 12.0 but 'c_a_omega0.02' has 10.0"),
+    ({"set": {"drum.fill_fraction": 0.45}}, r"drum.fill_fraction 0.45 but 'c_a_omega0.02' has 0.5"),
+])
+def test_a_branch_from_no_case_or_another_drum_is_refused_naming_the_group(child, message):
+    with pytest.raises(CampaignError, match=message):
+        expand_campaign(_branching(**child))
+
+
+def test_a_chain_of_branches_is_allowed_but_a_loop_is_refused():
+    campaign = _branching()
+    campaign["groups"].append({"scene": "smoke", "label": "z", "branch_from": "c_b_omega0.03"})
+    assert {c.name: c.branch_from for c in expand_campaign(campaign)}["c_z"] == "c_b_omega0.03"
+    campaign["groups"][0]["branch_from"] = "c_z"
+    with pytest.raises(CampaignError, match=r"come back to .*one must turn its own fill"):
+        expand_campaign(campaign)
+
+
+def test_a_case_branched_from_itself_is_refused():
+    campaign = {"name": "c", "groups": [{"scene": "smoke", "label": "a", "branch_from": "c_a"}]}
+    with pytest.raises(CampaignError, match="cannot branch from itself|come back to"):
+        expand_campaign(campaign)
+
+
 def test_without_a_sweep_a_group_is_one_case():
     cases = expand_campaign({"name": "c", "groups": [{"scene": "default"}]})
     assert [c.name for c in cases] == ["c_default"]
