@@ -14,8 +14,9 @@
 #     scatter), each filling the drum itself;
 #   - H = 90 d at Omega = 0.0176 from its own fill (Eq. 17's H; Froude 0.028);
 # and, branched from the steady bed of the seed-1 case at 0.0187 (a branched
-# transient, dem_cases.fills), H = 75 d at 0.0176 and 0.0198 and the
-# frictionless-end-wall case at 0.0187.
+# transient, dem_cases.branches), H = 75 d at 0.0178 and 0.0198 and the
+# frictionless-end-wall case at 0.0187; and 0.0187 again, branched from the
+# case at 0.0198, to set beside the two run from their fills.
 # A case run from the fill turns rigidly, avalanches at about 0.17
 # revolutions and relaxes over some 0.4 more: it turns 0.65 revolutions of
 # transient and averages until it is steady (MSER-5 cuts less than half of
@@ -70,6 +71,38 @@ campaign:
         drum.radius: 90.0
       sweep:
         drum.omega: [0.0176]
+    # Branched transients (dem_cases.branches): from the steady bed of the
+    # seed-1 case at 0.0187, with 0.2 revolutions for the flow to adjust and
+    # averaging until steady and within the errors, at most 3 s.
+    - scene: default
+      label: h75b
+      branch_from: paperdomain_h75_omega0.0187
+      set:
+        phases.transient: {revolutions: 0.2}
+        phases.average: {until_error: {gamma0: 0.05, theta: 0.01}, max: {seconds: 3.0}}
+      sweep:
+        drum.omega: [0.0178, 0.0198]
+    - scene: default
+      label: smooth
+      branch_from: paperdomain_h75_omega0.0187
+      set:
+        drum.end_walls: frictionless
+        friction.particle_end_wall: 0.0
+        phases.transient: {revolutions: 0.2}
+        phases.average: {until_error: {gamma0: 0.05, theta: 0.01}, max: {seconds: 3.0}}
+      sweep:
+        drum.omega: [0.0187]
+    # Back to 0.0187 from the branch at 0.0198: set beside the two cases run
+    # from their fills at that rate, it measures whether a branched case is
+    # statistically equivalent to one run from the fill.
+    - scene: default
+      label: h75c
+      branch_from: paperdomain_h75b_omega0.0198
+      set:
+        phases.transient: {revolutions: 0.2}
+        phases.average: {until_error: {gamma0: 0.05, theta: 0.01}, max: {seconds: 3.0}}
+      sweep:
+        drum.omega: [0.0187]
 
 dem:
   grains_per_rank: 100000    # one rank a case: two cases at a time on two cores
