@@ -12,10 +12,12 @@ def _run(*args, cwd=ROOT):
 
 
 def test_paper_domain_sizes_the_campaign_within_its_budget():
-    done = _run("benchmarks/paper_domain.py", "--size", "--rate", "1.5e6")
+    done = _run("benchmarks/paper_domain.py", "--size", "--rate", "1.8e6")
     assert done.returncode == 0, done.stderr
     lines = done.stdout.splitlines()
-    assert any(line.startswith("paperdomain_h75_omega0.016") for line in lines)
+    assert any(line.startswith("paperdomain_h75_omega0.0187") and line.split()[-2] == "own" for line in lines)
+    branched = [line for line in lines if line.startswith("paperdomain_h75b_")]
+    assert len(branched) == 2 and all(line.split()[-2] == "branch" for line in branched), branched
     assert lines[-1].startswith("total: ") and "budget 4 core-hours" in lines[-1]
 
 
@@ -43,3 +45,37 @@ def test_verdict_rates_smoke_judges_one_campaign_of_each_truth_and_writes_nothin
     assert done.returncode == 0, done.stderr
     assert "nothing written (--smoke)" in done.stdout and not out.exists()
     assert "paper_domain" in done.stdout and "Gaussian creep" in done.stdout
+
+
+def _modulus_table(path, law):
+    """A trade-off table whose reference and Young's-modulus rows follow `law` exactly, with 1% errors."""
+    rows = ["knob,value,decay_length,decay_length_err,lam,lam_err"]
+    for knob, modulus in (("reference", "reference"), ("youngs_modulus_pa", 5e5), ("youngs_modulus_pa", 5e7),
+                          ("youngs_modulus_pa", 5e8)):
+        E = 5e6 if modulus == "reference" else modulus
+        rows.append(f"{knob},{modulus},{law(E)},{0.01 * law(E)},{2 * law(E)},{0.02 * law(E)}")
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_stiffness_law_recovers_a_known_power_law(tmp_path):
+    import json
+
+    table = _modulus_table(tmp_path / "tradeoff.csv", lambda E: 1.0 * (E / 5e6) ** 0.05)
+    done = _run("benchmarks/stiffness_law.py", "--table", str(table), "-o", str(tmp_path / "law.json"))
+    assert done.returncode == 0, done.stderr
+    law = json.loads((tmp_path / "law.json").read_text())["decay_length"]["power_law"]
+    expected = (2e11 / 5e6) ** 0.05
+    assert abs(law["ratio_to_scene"] / expected - 1) < 1e-9
+    assert law["ratio_ci95"][0] < expected < law["ratio_ci95"][1]
+    assert law["chi2"] < 1e-12 and law["dof"] == 2
+
+
+def test_stiffness_law_refuses_a_table_without_the_sweep_in_one_line(tmp_path):
+    table = tmp_path / "tradeoff.csv"
+    table.write_text("knob,value,decay_length,decay_length_err,lam,lam_err\nreference,reference,1,0.01,2,0.02\n")
+    done = _run("benchmarks/stiffness_law.py", "--table", str(table), "-o", str(tmp_path / "law.json"))
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"stiffness_law: {table}: 1 measured Young's moduli for decay_length; at least 4 are needed"]
+    assert not (tmp_path / "law.json").exists()
