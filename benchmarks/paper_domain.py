@@ -46,10 +46,10 @@ from drumflow.campaign.errors import CampaignError
 
 HERE = Path(__file__).resolve().parent
 
-PAPER_DRUM_LAMBDA = 2.85
-"""lambda (d) measured on the paper's drum (benchmarks/results/advised/paper_goal.json: 2.93 +- 0.07 and 2.86)."""
-PAPER_DRUM_GAMMA0 = 0.63
-"""gamma0 (sqrt(g/d)) measured on the paper's drum (paper_goal.json: 0.627 +- 0.016)."""
+PAPER_DRUM_LAMBDA = 3.8
+"""lambda (d) measured on the paper's drum at Omega = 0.0125-0.016 (benchmarks/results/archive/paper_domain_first: 3.54-3.93)."""
+PAPER_DRUM_GAMMA0 = 0.735
+"""gamma0 (sqrt(g/d)) measured on the paper's drum at those rates (0.731-0.742)."""
 DOMAIN = R_OVER_LAMBDA_MIN
 """R/lambda from which the dropped e^(-R/lambda) terms of Eqs. 9-12 are 5% (dem_cases.domain)."""
 

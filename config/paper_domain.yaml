@@ -2,7 +2,7 @@
 # (H = 75 d, W = 2.33 d, half full of steel beads d = 3 mm, particle friction
 # tan(10 deg) = 0.176, rotating frictional end plates).
 #
-# Where the domain is on this drum (benchmarks/results/paper_domain/README.md,
+# Where the domain is on this drum (benchmarks/results/archive/paper_domain_first/README.md,
 # the first campaign of 2026-12-21): at Omega = 0.0125-0.016 lambda was
 # 3.5-3.9 d, close to the paper's 3.62, and R/lambda stayed at 2.5-2.9. With
 # lambda = 3.8 d and gamma0 = 0.735 the finite-lambda flux relation

@@ -2,7 +2,7 @@ r"""Branched transients: a case that starts from the flowing bed of a finished c
 
 A case run from its fill turns a level bed: the bed turns rigidly, avalanches
 and relaxes for most of a revolution before it flows steadily (on the
-paper's drum, some 0.6 revolutions; ``benchmarks/results/paper_domain``).
+paper's drum, some 0.6 revolutions; ``benchmarks/results/archive/paper_domain_first``).
 A case at a neighbouring rate of the same drum needs none of that: started
 from the steady bed of the finished case, it only has to adjust its flowing
 layer and its angle to the new rate. This module starts it there:
