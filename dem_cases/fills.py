@@ -54,7 +54,6 @@ from dem_cases.runner import (
     BLOWUP_FACTOR,
     LOG_NAME,
     Progress,
-    _stream_run,
     check_timestep,
     deck_fingerprint,
     finished_run,
@@ -65,6 +64,7 @@ from dem_cases.runner import (
     read_run_folder,
     restart_files,
     run_lock,
+    stream_run,
     unlogged_steps,
 )
 from dem_cases.schedule import Schedule, plan_schedule
@@ -284,8 +284,8 @@ def _fill_locked(filldir: Path, data: dict, key: str, *, nprocs: int, force: boo
     ke_limit = BLOWUP_FACTOR * expected * 0.5 * derived["particle_mass_si"] * derived["impact_speed_si"] ** 2
     log(f"{filldir.name}: filling the drum at rest ({expected} grains, {step} steps)")
     started, cpu_before = time.monotonic(), children_cpu_s()
-    returncode, parsed, stopped = _stream_run(command, filldir, ke_limit,
-                                              Progress(f"{filldir.name} (fill)", step, progress_stream), log)
+    returncode, parsed, stopped = stream_run(command, filldir, ke_limit,
+                                             Progress(f"{filldir.name} (fill)", step, progress_stream), log)
     wall_time, cpu_time = time.monotonic() - started, children_cpu_s() - cpu_before
     restart = filldir / "restart" / f"drum.{step}.restart"
     if stopped is not None:

@@ -584,15 +584,47 @@ class _Checks:
         return False
 
 
-def _stream_run(command: list[str], rundir: Path, ke_limit: float, progress: Progress,
-                log: Callable[[str], None], checks: _Checks | None = None) -> tuple[int, LogParser, str | None]:
+def stream_run(command: list[str], rundir: Path, ke_limit: float, progress: Progress,
+               log: Callable[[str], None], checks: _Checks | None = None) -> tuple[int, LogParser, str | None]:
     """Run LIGGGHTS, watching its output.
 
-    Returns the exit code, the parsed output, and why the runner stopped the
-    run early (a kinetic-energy blow-up or lost grains), if it did. Each
-    distinct warning is passed to `log` once; errors are left to the caller's
-    message. With `checks`, each check step is checked once its thermo line
-    is out, and a check that says stop ends LIGGGHTS (``checks.stopped_at``).
+    LIGGGHTS runs in its own process group and dies with this process;
+    SIGTERM, SIGINT and SIGHUP received meanwhile end it and are raised here
+    as :class:`KeyboardInterrupt`.
+
+    Parameters
+    ----------
+    command : list of str
+        The command line, as from :func:`liggghts_command` and the deck's
+        arguments.
+    rundir : Path
+        The run folder: the working directory of LIGGGHTS.
+    ke_limit : float
+        Kinetic energy in J above which the run is a blow-up (the runner
+        takes :data:`BLOWUP_FACTOR` times that of every grain moving at the
+        impact speed).
+    progress : Progress
+        Updated with the step of each thermo line, and closed at the end.
+    log : callable
+        Called with each distinct ``WARNING`` line once (numbers aside), and
+        with the result of each check; errors are left to the caller's
+        message.
+    checks : _Checks, optional
+        The error checks of :func:`run_case`: each check step is checked
+        once its thermo line is out, and a check that says stop ends
+        LIGGGHTS (``checks.stopped_at``, and ``checks.group_cpu_s`` the CPU
+        time of its processes, read before they are ended).
+
+    Returns
+    -------
+    returncode : int
+        The exit code of LIGGGHTS (negative for a signal, as from
+        :class:`subprocess.Popen`).
+    parsed : LogParser
+        Its output, parsed.
+    stopped : str or None
+        Why the runner stopped the run early (a kinetic-energy blow-up or
+        lost grains), if it did; None otherwise, also when a check ended it.
     """
     parser = LogParser()
     stopped = None
@@ -884,8 +916,8 @@ def _attempt(rundir: Path, deck: list[str], nprocs: int, force: bool, derived: d
     mass = derived["particle_mass_si"]
     ke_limit = BLOWUP_FACTOR * derived["particle_count"] * 0.5 * mass * derived["impact_speed_si"] ** 2
     started, cpu_before = time.monotonic(), children_cpu_s()
-    returncode, parsed, stopped = _stream_run(command, rundir, ke_limit,
-                                              Progress(rundir.name, total, progress_stream), log, checks)
+    returncode, parsed, stopped = stream_run(command, rundir, ke_limit,
+                                             Progress(rundir.name, total, progress_stream), log, checks)
     cpu = children_cpu_s() - cpu_before
     if checks is not None and checks.group_cpu_s is not None:
         cpu = max(cpu, checks.group_cpu_s)

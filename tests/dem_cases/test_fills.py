@@ -1,6 +1,6 @@
 """Shared fills: the fill key, the fill deck, branching and its refusals, then one real fill and two branched runs.
 
-The fast tests stand a fake LIGGGHTS in for :func:`dem_cases.fills._stream_run`
+The fast tests stand a fake LIGGGHTS in for :func:`dem_cases.runner.stream_run`
 (it writes the log and the restart a fill leaves); the ``dem`` tests fill the
 smoke drum once in LIGGGHTS (about 6 s) and run two cases at two rotation
 rates from it (short phases, about 4 s each).
@@ -176,7 +176,7 @@ def fake_liggghts(monkeypatch):
             parser.feed(line)
         return 0, parser, None
 
-    monkeypatch.setattr(fills, "_stream_run", stream_run)
+    monkeypatch.setattr(fills, "stream_run", stream_run)
     monkeypatch.setattr(fills, "liggghts_command", lambda nprocs: ["liggghts"])
     return state
 
