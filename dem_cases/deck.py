@@ -36,6 +36,8 @@ counter-clockwise about +z at ``omega``; atom type 1 is the grains, 2 the
 drum wall and 3 the end walls.
 """
 
+import hashlib
+import json
 import math
 import shutil
 import subprocess
@@ -130,6 +132,57 @@ def liggghts_version() -> str:
         return "unknown"
     first = out.splitlines()[0] if out else ""
     return first.removeprefix("LIGGGHTS (").split(",")[0].removeprefix("Version ").strip() or "unknown"
+
+
+def fill_key(scene: Scene, schedule: Schedule | None = None) -> str:
+    """The key of a scene's fill: equal keys fill the drum alike.
+
+    Parameters
+    ----------
+    scene : Scene
+        A validated scene.
+    schedule : Schedule, optional
+        Its :func:`~dem_cases.schedule.plan_schedule`, when the caller has it.
+
+    Returns
+    -------
+    str
+        16 hex digits of the SHA-256 of the fields that decide the state at
+        the end of the fill (see :mod:`dem_cases.fills`).
+
+    Examples
+    --------
+    >>> from dem_cases.spec import SCENES_DIR, load_scene
+    >>> scene = load_scene(SCENES_DIR / "smoke.yaml")
+    >>> faster = scene.model_copy(update={"drum": scene.drum.model_copy(update={"omega": 0.04})})
+    >>> fill_key(scene) == fill_key(faster)
+    True
+    """
+    schedule = schedule or plan_schedule(scene)
+    drum = scene.drum
+    grains = scene.grains.model_dump(mode="json")
+    fields = {
+        "drum": {"radius": drum.radius, "thickness": drum.thickness, "fill_fraction": drum.fill_fraction,
+                 "end_walls": drum.end_walls},
+        "grains": grains,
+        "friction": scene.friction.model_dump(mode="json"),
+        "timestep_fraction": scene.numerics.timestep_fraction,
+        "packing_fraction": scene.packing_fraction,
+        "phases_fill": scene.phases.fill.model_dump(mode="json"),
+        "seed": scene.seed,
+        "fill_steps": schedule.fill,
+        "liggghts_version": liggghts_version(),
+        "drumflow_version": drumflow_base.__version__,
+    }
+    if scene.grains.contact_model == "hooke":
+        # Hooke's stiffness is Hertz's at the impact speed, which the wall speed can set.
+        fields["characteristic_velocity_si"] = scene.impact_speed_si
+    if scene.numerics.neighbor_skin is not None:
+        # The skin changes when lists are rebuilt, so the fill's round-off: a fill
+        # at another skin is another realisation. Absent, the keys stay as they were.
+        fields["neighbor_skin"] = scene.numerics.neighbor_skin
+    text = json.dumps(fields, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def _prime_at_least(n: int) -> int:
@@ -465,14 +518,12 @@ def derive(scene: Scene, schedule: Schedule, dump_format: str = "text") -> dict:
         ``contact_dumps``: ``start_step``, ``every_steps`` and, per list
         (``pair``, and ``wall`` with rotating end walls),
         :meth:`ContactDump.to_dict` (``docs/stress.md``). ``fill_key`` is
-        :func:`dem_cases.fills.fill_key`: cases with one key can share a fill.
+        :func:`fill_key`: cases with one key can share a fill.
         With ``phases.average.until_error`` it holds ``stop_check``: the
         relative errors asked for (``until_error``), the steps between
         checks (``every_steps``), the first check and the last step, where
         averaging ends if the errors are never met.
     """
-    from dem_cases.fills import fill_key  # fills imports this module, and the runner that imports it too
-
     d = scene.grains.diameter_m
     times = scene.contact_times
     geometry = _Geometry(scene)

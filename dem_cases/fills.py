@@ -16,7 +16,9 @@ This module runs that fill once and lets each case start from its restart:
     the scene sets one, and the LIGGGHTS and drumflow versions. Not the rotation rate, the transient, the averaging,
     the dump interval or ``output``. The deck text is no key: ``physics.lmp``
     divides by the wall speed for its wall-slip diagnostic. Rendering writes
-    the key into ``scene.json`` (``derived["fill_key"]``).
+    the key into ``scene.json`` (``derived["fill_key"]``), so the function
+    lives in :mod:`dem_cases.deck`, below this module and the runner, and
+    is imported here.
 :func:`run_fill`
     Runs only the fill of a rendered folder: ``in.fill`` is ``in.drum``
     through its ``write_restart`` line. Progress is shown, and LIGGGHTS
@@ -45,9 +47,8 @@ import time
 from collections.abc import Mapping
 from pathlib import Path
 
-import drumflow_base
 from dem_cases import physics
-from dem_cases.deck import liggghts_version
+from dem_cases.deck import fill_key
 from dem_cases.errors import RenderError, RunError
 from dem_cases.logs import parse_log
 from dem_cases.runner import (
@@ -67,7 +68,6 @@ from dem_cases.runner import (
     stream_run,
     unlogged_steps,
 )
-from dem_cases.schedule import Schedule, plan_schedule
 from dem_cases.spec import Scene
 from drumflow_base.io import atomic_open, write_json
 from drumflow_base.run_record import children_cpu_s
@@ -78,57 +78,6 @@ FILL_SOURCE = "fill_source.json"
 
 __all__ = ["FILL_DECK", "FILL_MARKER", "FILL_SOURCE", "branch_from_fill", "fill_deck", "fill_key",
            "fill_source", "group_by_fill", "read_fill", "run_fill"]
-
-
-def fill_key(scene: Scene, schedule: Schedule | None = None) -> str:
-    """The key of a scene's fill: equal keys fill the drum alike.
-
-    Parameters
-    ----------
-    scene : Scene
-        A validated scene.
-    schedule : Schedule, optional
-        Its :func:`~dem_cases.schedule.plan_schedule`, when the caller has it.
-
-    Returns
-    -------
-    str
-        16 hex digits of the SHA-256 of the fields that decide the state at
-        the end of the fill (see the module docstring).
-
-    Examples
-    --------
-    >>> from dem_cases.spec import SCENES_DIR, load_scene
-    >>> scene = load_scene(SCENES_DIR / "smoke.yaml")
-    >>> faster = scene.model_copy(update={"drum": scene.drum.model_copy(update={"omega": 0.04})})
-    >>> fill_key(scene) == fill_key(faster)
-    True
-    """
-    schedule = schedule or plan_schedule(scene)
-    drum = scene.drum
-    grains = scene.grains.model_dump(mode="json")
-    fields = {
-        "drum": {"radius": drum.radius, "thickness": drum.thickness, "fill_fraction": drum.fill_fraction,
-                 "end_walls": drum.end_walls},
-        "grains": grains,
-        "friction": scene.friction.model_dump(mode="json"),
-        "timestep_fraction": scene.numerics.timestep_fraction,
-        "packing_fraction": scene.packing_fraction,
-        "phases_fill": scene.phases.fill.model_dump(mode="json"),
-        "seed": scene.seed,
-        "fill_steps": schedule.fill,
-        "liggghts_version": liggghts_version(),
-        "drumflow_version": drumflow_base.__version__,
-    }
-    if scene.grains.contact_model == "hooke":
-        # Hooke's stiffness is Hertz's at the impact speed, which the wall speed can set.
-        fields["characteristic_velocity_si"] = scene.impact_speed_si
-    if scene.numerics.neighbor_skin is not None:
-        # The skin changes when lists are rebuilt, so the fill's round-off: a fill
-        # at another skin is another realisation. Absent, the keys stay as they were.
-        fields["neighbor_skin"] = scene.numerics.neighbor_skin
-    text = json.dumps(fields, sort_keys=True, separators=(",", ":"))
-    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def group_by_fill(scenes: Mapping[str, Scene]) -> dict[str, list[str]]:

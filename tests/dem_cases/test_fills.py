@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from dem_cases import fills
+from dem_cases import deck, fills
 from dem_cases.cli import main
 from dem_cases.deck import render_deck
 from dem_cases.errors import RunError
@@ -105,7 +105,7 @@ def test_a_hooke_contact_keys_its_stiffness_on_the_impact_speed(smoke_data):
 def test_another_liggghts_or_drumflow_does_not_share(smoke_data, monkeypatch):
     scene = _scene(smoke_data)
     key = fill_key(scene)
-    monkeypatch.setattr(fills, "liggghts_version", lambda: "0.0-other")
+    monkeypatch.setattr(deck, "liggghts_version", lambda: "0.0-other")  # fill_key is deck's
     assert fill_key(scene) != key
 
 
