@@ -6,10 +6,11 @@ of freedom exceeds one and every standard error is widened by the Birge ratio
 sqrt(chi^2 / dof) (:func:`birge_scale`), every covariance by its square
 (:func:`birge_variance`); when it is smaller, nothing is narrowed.
 
-Straight lines and polynomials are fitted by weighted least squares
-(:func:`weighted_polynomial`, :func:`weighted_line`): each point counts by
-the inverse square of its error, and the covariance returned is the one the
-stated errors imply, before any widening.
+Linear models are fitted by weighted least squares (:func:`weighted_linear_fit`
+for any design matrix, :func:`weighted_polynomial` and :func:`weighted_line`
+for polynomials and straight lines): each point counts by the inverse square
+of its error, and the covariance returned is the one the stated errors imply,
+before any widening.
 
 How well a fit describes the data is its chi^2 as a p-value with the real
 degrees of freedom (:func:`chi2_pvalue`). Whether a measurement agrees with
@@ -40,6 +41,7 @@ __all__ = [
     "random_effects_mean",
     "verdict_from_bounds",
     "weighted_line",
+    "weighted_linear_fit",
     "weighted_polynomial",
 ]
 
@@ -187,11 +189,88 @@ def verdict_from_bounds(lo: float, hi: float, prediction: float, tolerance: floa
     return "inconclusive"
 
 
+def weighted_linear_fit(design, y, err):
+    """Weighted linear least squares y ~ design @ coef: coefficients, covariance, chi^2 and dof.
+
+    Minimises chi^2 = sum(((design @ coef - y)_i / err_i)^2), each row
+    weighted by the inverse square of its standard error. Polynomials
+    (:func:`weighted_polynomial`) are the case whose columns are powers of x;
+    any other columns will do, known functions of one variable or several
+    variables at once.
+
+    Parameters
+    ----------
+    design : array_like of shape (n, k)
+        The design matrix: one row per point, one column per parameter.
+    y : array_like of shape (n,)
+        The values.
+    err : array_like of shape (n,)
+        The standard errors of the values, each > 0.
+
+    Returns
+    -------
+    coef : ndarray of shape (k,)
+        Coefficients, in the order of the columns.
+    cov : ndarray of shape (k, k)
+        Their covariance (A^T W A)^-1, W = diag(1 / err^2), from the stated
+        errors, not widened (multiply by :func:`birge_variance` for that).
+    chi2 : float
+        chi^2 at the minimum.
+    dof : int
+        n - k.
+
+    Raises
+    ------
+    ValueError
+        If `design` is not two-dimensional, if `y`, `err` and the rows of
+        `design` differ in length, or if an error is not > 0 (NaN included).
+    numpy.linalg.LinAlgError
+        If the weighted normal matrix A^T W A is singular (columns linearly
+        dependent, or fewer points than parameters).
+
+    Examples
+    --------
+    One column of ones is the weighted mean: values 1 and 2 with errors 1 and
+    2 have weights 1 and 1/4, so the mean is (1 + 2/4) / (5/4) = 1.2, its
+    variance 1 / (5/4) = 0.8, and chi^2 = 0.2^2 / 1 + 0.8^2 / 4 = 0.2.
+
+    >>> coef, cov, chi2, dof = weighted_linear_fit([[1.0], [1.0]], [1.0, 2.0], [1.0, 2.0])
+    >>> coef.round(12).tolist(), cov.round(12).tolist(), round(chi2, 12), dof
+    ([1.2], [[0.8]], 0.2, 1)
+
+    y = a x + b x^2 through (1, 2) and (2, 2) with unit errors: a = 3, b = -1
+    exactly (chi^2 = 0), and A^T A = [[5, 9], [9, 17]] of determinant 4, so
+    the covariance is [[17, -9], [-9, 5]] / 4.
+
+    >>> coef, cov, chi2, dof = weighted_linear_fit([[1.0, 1.0], [2.0, 4.0]], [2.0, 2.0], [1.0, 1.0])
+    >>> coef.round(12).tolist(), cov.round(12).tolist(), round(chi2, 12), dof
+    ([3.0, -1.0], [[4.25, -2.25], [-2.25, 1.25]], 0.0, 0)
+    """
+    A, y, err = (np.asarray(a, dtype=float) for a in (design, y, err))
+    if A.ndim != 2:
+        msg = f"weighted_linear_fit needs a two-dimensional design matrix (n, k), got shape {A.shape}"
+        raise ValueError(msg)
+    if y.ndim != 1 or err.shape != y.shape or A.shape[0] != y.size:
+        msg = (f"weighted_linear_fit needs one value and one error per row of the design: design {A.shape},"
+               f" y {y.shape}, err {err.shape}")
+        raise ValueError(msg)
+    if not np.all(err > 0.0):
+        msg = f"weighted_linear_fit needs every error > 0 (NaN is not), got {err[~(err > 0.0)][:5].tolist()}"
+        raise ValueError(msg)
+    w = 1.0 / err
+    Aw = A * w[:, None]
+    coef, *_ = np.linalg.lstsq(Aw, y * w, rcond=None)
+    cov = np.linalg.inv(Aw.T @ Aw)
+    chi2 = float(np.sum(((A @ coef - y) * w) ** 2))
+    return coef, cov, chi2, y.size - A.shape[1]
+
+
 def weighted_polynomial(x, y, err, degree: int, x0: float = 0.0):
     """Weighted least-squares polynomial in (x - x0): coefficients, covariance, chi^2 and dof.
 
     Minimises chi^2 = sum(((p(x_i - x0) - y_i) / err_i)^2) over the
-    coefficients of a polynomial p of the given degree.
+    coefficients of a polynomial p of the given degree: :func:`weighted_linear_fit`
+    with the powers of (x - x0) as its columns.
 
     Parameters
     ----------
@@ -226,13 +305,8 @@ def weighted_polynomial(x, y, err, degree: int, x0: float = 0.0):
     >>> coef.round(12).tolist(), cov.round(12).tolist(), round(chi2, 12), dof
     ([1.0, 2.0], [[0.833333333333, -0.5], [-0.5, 0.5]], 0.0, 1)
     """
-    x, y, err = (np.asarray(a, dtype=float) for a in (x, y, err))
-    A = np.vander(x - x0, degree + 1, increasing=True)
-    w = 1.0 / err
-    coef, *_ = np.linalg.lstsq(A * w[:, None], y * w, rcond=None)
-    cov = np.linalg.inv((A * w[:, None]).T @ (A * w[:, None]))
-    chi2 = float(np.sum(((A @ coef - y) * w) ** 2))
-    return coef, cov, chi2, x.size - degree - 1
+    x = np.asarray(x, dtype=float)
+    return weighted_linear_fit(np.vander(x - x0, degree + 1, increasing=True), y, err)
 
 
 def weighted_line(x, y, err):

@@ -16,6 +16,7 @@ from drumflow_base.stats import (
     json_safe,
     verdict_from_bounds,
     weighted_line,
+    weighted_linear_fit,
     weighted_polynomial,
 )
 
@@ -111,6 +112,84 @@ def test_as_many_points_as_parameters_leaves_no_dof_and_nan_data_give_nan():
     assert dof == 0 and chi2 == pytest.approx(0.0, abs=1e-20) and birge_scale(chi2, dof) == 1.0
     coef, _, chi2, _ = weighted_line([0.0, 1.0, 2.0], [1.0, np.nan, 5.0], [1.0, 1.0, 1.0])
     assert np.isnan(coef).all() and math.isnan(chi2)
+
+
+def test_the_linear_fit_of_one_column_of_ones_is_the_weighted_mean():
+    # weights 1, 1/4, 1/16: mean = (1 + 4/4 + 10/16) / (21/16) = 42/21 = 2, variance 16/21
+    coef, cov, chi2, dof = weighted_linear_fit(np.ones((3, 1)), [1.0, 4.0, 10.0], [1.0, 2.0, 4.0])
+    assert_allclose(coef, [2.0], rtol=1e-14)
+    assert_allclose(cov, [[16.0 / 21.0]], rtol=1e-14)
+    # residuals -1, 2, 8 over errors 1, 2, 4: chi2 = 1 + 1 + 4
+    assert chi2 == pytest.approx(6.0, rel=1e-14) and dof == 2
+
+
+def test_an_exact_two_point_fit_has_chi2_zero_and_the_inverse_normal_matrix_as_covariance():
+    # y = a x + b x^2 through (1, 2) and (2, 2), errors 1 and 2: a = 3, b = -1; the weighted rows are
+    # (1, 1) and (1, 2), A^T W A = [[2, 3], [3, 5]] of determinant 1, so the covariance is [[5, -3], [-3, 2]]
+    coef, cov, chi2, dof = weighted_linear_fit([[1.0, 1.0], [2.0, 4.0]], [2.0, 2.0], [1.0, 2.0])
+    assert_allclose(coef, [3.0, -1.0], rtol=1e-13)
+    assert_allclose(cov, [[5.0, -3.0], [-3.0, 2.0]], rtol=1e-13)
+    assert chi2 == pytest.approx(0.0, abs=1e-24) and dof == 0
+
+
+def test_a_line_through_the_origin_by_hand():
+    # y = b x at x = 1, 2, 3, y = 1, 2, 2, unit errors: b = Sxy / Sxx = 11/14, var(b) = 1/14,
+    # residuals 3/14, 6/14, -5/14, chi2 = 70/196 = 5/14
+    coef, cov, chi2, dof = weighted_linear_fit([[1.0], [2.0], [3.0]], [1.0, 2.0, 2.0], [1.0, 1.0, 1.0])
+    assert coef[0] == pytest.approx(11.0 / 14.0, rel=1e-14)
+    assert cov[0, 0] == pytest.approx(1.0 / 14.0, rel=1e-14)
+    assert chi2 == pytest.approx(5.0 / 14.0, rel=1e-13) and dof == 2
+
+
+def test_the_linear_fit_is_the_polynomial_fit_for_the_powers_of_x_bit_for_bit():
+    rng = np.random.default_rng(3)
+    x = rng.uniform(-5.0, 2.0, 15)
+    y, err = rng.normal(size=15), rng.uniform(0.1, 1.0, 15)
+    lin = weighted_linear_fit(np.column_stack([np.ones(15), x - 0.5, (x - 0.5) ** 2]), y, err)
+    poly = weighted_polynomial(x, y, err, 2, x0=0.5)
+    assert np.array_equal(lin[0], poly[0]) and np.array_equal(lin[1], poly[1]) and lin[2:] == poly[2:]
+
+
+def test_scaling_every_error_scales_the_covariance_and_chi2_but_not_the_coefficients():
+    rng = np.random.default_rng(5)
+    design = np.column_stack([np.ones(10), rng.uniform(0.0, 3.0, 10), rng.uniform(-1.0, 1.0, 10)])
+    y, err = rng.normal(size=10), rng.uniform(0.1, 0.5, 10)
+    coef, cov, chi2, dof = weighted_linear_fit(design, y, err)
+    coef3, cov3, chi2_3, dof3 = weighted_linear_fit(design, y, 3.0 * err)
+    assert_allclose(coef3, coef, rtol=1e-12)
+    assert_allclose(cov3, 9.0 * cov, rtol=1e-12)
+    assert chi2_3 == pytest.approx(chi2 / 9.0, rel=1e-12) and dof3 == dof == 7
+
+
+def test_the_linear_fit_takes_lists_and_gives_nan_for_nan_data():
+    coef, cov, chi2, dof = weighted_linear_fit([[1.0, 0.0], [1.0, 1.0], [1.0, 2.0]], [1.0, np.nan, 5.0], [1.0, 1.0, 1.0])
+    assert np.isnan(coef).all() and math.isnan(chi2) and dof == 1
+    assert_allclose(cov, [[5 / 6, -0.5], [-0.5, 0.5]], rtol=1e-14)  # the covariance needs no values
+
+
+@pytest.mark.parametrize(("design", "y", "err", "match"), [
+    ([1.0, 1.0, 1.0], [1.0, 2.0, 3.0], [1.0, 1.0, 1.0], "two-dimensional design"),
+    ([[1.0], [1.0], [1.0]], [1.0, 2.0], [1.0, 1.0], r"one value and one error per row.*design \(3, 1\)"),
+    ([[1.0], [1.0]], [1.0, 2.0], [1.0, 1.0, 1.0], r"y \(2,\), err \(3,\)"),
+    ([[1.0], [1.0]], [[1.0, 2.0]], [[1.0, 1.0]], "one value and one error per row"),
+    ([[1.0], [1.0]], [1.0, 2.0], 1.0, "one value and one error per row"),
+    ([[1.0], [1.0]], [1.0, 2.0], [1.0, 0.0], r"every error > 0.*\[0\.0\]"),
+    ([[1.0], [1.0]], [1.0, 2.0], [-0.5, 1.0], r"every error > 0.*\[-0\.5\]"),
+    ([[1.0], [1.0]], [1.0, 2.0], [1.0, np.nan], "every error > 0"),
+])
+def test_the_linear_fit_refuses_bad_input_by_name(design, y, err, match):
+    with pytest.raises(ValueError, match=match):
+        weighted_linear_fit(design, y, err)
+
+
+def test_the_polynomial_refuses_mismatched_errors_through_the_linear_fit():
+    with pytest.raises(ValueError, match="one value and one error per row"):
+        weighted_polynomial([0.0, 1.0, 2.0], [1.0, 2.0, 3.0], [1.0, 1.0], 1)
+
+
+def test_linearly_dependent_columns_have_no_covariance():
+    with pytest.raises(np.linalg.LinAlgError):
+        weighted_linear_fit([[1.0, 2.0], [1.0, 2.0], [1.0, 2.0]], [1.0, 2.0, 3.0], [1.0, 1.0, 1.0])
 
 
 def test_json_safe_writes_strict_json_with_null_for_what_was_not_measured():
