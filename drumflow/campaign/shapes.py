@@ -45,7 +45,7 @@ from drumflow.campaign.statistics import (
     chi2_pvalue,
     weighted_polynomial,
 )
-from drumflow_base.stats import birge_variance
+from drumflow_base.stats import birge_variance, weighted_linear_fit
 from model import select_fit_rows
 from model.equations import velocity_shape
 from model.regimes import SIGNIFICANCE
@@ -125,20 +125,13 @@ def confined_packing(gap: float) -> float:
     return 2.0 * (2.0 / math.sqrt(3.0)) * (math.pi / 6.0) / gap
 
 
-def _two_parameter_chi2(columns, y, err):
-    """chi^2 of y = sum_k p_k columns_k, weighted least squares (the alternatives with two free parameters)."""
-    A = np.column_stack(columns) / err[:, None]
-    coef, *_ = np.linalg.lstsq(A, y / err, rcond=None)
-    return float(np.sum((A @ coef - y / err) ** 2))
-
-
 def _layer_alternatives(z, v, err, R, lam, chi2_line, chi2_quad):
     """Delta AIC of each named alternative minus the line, in units of the better reduced chi^2 (> 0: the line wins)."""
     dof = z.size - 2
     red = max(1.0, chi2_line / dof) if dof > 0 else 1.0
     ones = np.ones_like(z)
-    bagnold = _two_parameter_chi2([ones, (-z) ** 1.5], v, err)
-    full = _two_parameter_chi2([ones, velocity_shape(z, lam, R, "full")], v, err)
+    _, _, bagnold, _ = weighted_linear_fit(np.column_stack([ones, (-z) ** 1.5]), v, err)
+    _, _, full, _ = weighted_linear_fit(np.column_stack([ones, velocity_shape(z, lam, R, "full")]), v, err)
     return {
         "linear_shear": (chi2_quad + 2.0 - chi2_line) / red,
         "bagnold": (bagnold - chi2_line) / red,
@@ -307,7 +300,8 @@ def measure_case(record: dict, table) -> dict:
             value, stat, p_line, chi2_quad, dof = curvature
             _, _, chi2_line, dof_line = weighted_polynomial(zc, lnv, lne, 1, float(np.mean(zc)))
             red = max(1.0, chi2_line / dof_line) if dof_line > 0 else 1.0
-            gaussian = _two_parameter_chi2([np.ones_like(zc), (creep[1] - zc) ** 2], lnv, lne)
+            gaussian_design = np.column_stack([np.ones_like(zc), (creep[1] - zc) ** 2])
+            _, _, gaussian, _ = weighted_linear_fit(gaussian_design, lnv, lne)
             beta, beta_err, chi2_stretch, _ = stretched
             delta_aic = {"gaussian": (gaussian - chi2_line) / red,
                          "stretched_exponential": (chi2_stretch + 2.0 - chi2_line) / red}

@@ -34,7 +34,7 @@ from drumflow.campaign.statistics import (
     verdict_from_interval,
     weighted_polynomial,
 )
-from drumflow_base.stats import power_factor, random_effects_mean
+from drumflow_base.stats import birge_variance, power_factor, random_effects_mean, weighted_linear_fit
 from model.equations import finite_lambda_thickness
 
 __all__ = ["CLAIMS", "VERDICT_COLUMNS", "Claim", "Settings", "judge_claims"]
@@ -393,11 +393,9 @@ def _independence(claim, cases, settings, key, label, group_keys, vary_hint):
             corr = float(np.corrcoef(x, other)[0, 1])
             details["correlation_with_" + ("theta" if key == "R" else "R")] = corr
             if x.size >= 4 and abs(corr) < 0.95:
-                A = np.column_stack([np.ones_like(x), x - x.mean(), other - other.mean()]) / e[:, None]
-                sol, *_ = np.linalg.lstsq(A, y / e, rcond=None)
-                r = A @ sol - y / e
-                c2, d2 = float(r @ r), x.size - 3
-                cov2 = np.linalg.inv(A.T @ A) * max(1.0, c2 / d2 if d2 > 0 else 1.0)
+                design = np.column_stack([np.ones_like(x), x - x.mean(), other - other.mean()])
+                sol, cov2, c2, d2 = weighted_linear_fit(design, y, e)
+                cov2 = cov2 * birge_variance(c2, d2)
                 est = Estimate(float(sol[1]) * span / float(sol[0]), math.sqrt(cov2[1, 1]) * span / abs(float(sol[0])))
                 confound = (f"; one regression on R and theta (correlation {corr:+.2f}) holds the other fixed")
                 details["joint_regression"] = {"coef": sol.tolist(), "chi2": c2, "dof": d2}
