@@ -36,8 +36,8 @@ import numpy as np
 from drumflow_base.profile_table import ProfileFormatError, read_profile_table
 from model.equations import drum_rotation_term, flowing_layer_thickness
 from model.errors import ModelError, ParameterError
-from model.fitting import MIN_POINTS, fit_profile
 from model.regimes import SIGNIFICANCE, resolved_depths
+from model.velocity_fit import MIN_POINTS, fit_profile
 
 __all__ = ["FRAME_COLUMNS", "RECORD_KEYS", "FitRows", "fit_profile_file", "select_fit_rows"]
 

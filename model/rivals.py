@@ -74,8 +74,8 @@ from scipy.optimize import least_squares
 from drumflow_base.profile_table import read_profile_table
 from drumflow_base.stats import birge_variance, chi2_pvalue
 from model.errors import FitError, ParameterError
-from model.fitting import fit_profile
 from model.profile_fit import DEFAULT_WALL_MARGIN, select_fit_rows
+from model.velocity_fit import fit_profile
 
 __all__ = [
     "I_CAP",

@@ -34,7 +34,7 @@ def test_the_layers_are_kept():
     ("model/paper.py", "import postproc", "model imports neither dem_cases nor postproc"),
     ("dem_cases/logs.py", "import model", DEM_CASES_ALONE),
     ("dem_cases/regimes.py", "import model.equations", DEM_CASES_ALONE),  # only dem_cases.domain may
-    ("dem_cases/domain.py", "import model.fitting", DEM_CASES_ALONE),  # and only model.equations
+    ("dem_cases/domain.py", "import model.velocity_fit", DEM_CASES_ALONE),  # and only model.equations
     ("dem_cases/domain.py", "import postproc", DEM_CASES_ALONE),
     ("dem_cases/physics.py", "import dem_cases.spec", "dem_cases.physics takes numbers and imports no scene"),
 ])

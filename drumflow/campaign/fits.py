@@ -24,7 +24,7 @@ from model import (
     flowing_layer_thickness,
     select_fit_rows,
 )
-from model.fitting import MIN_POINTS
+from model.velocity_fit import MIN_POINTS
 
 __all__ = ["fit_across_cases"]
 

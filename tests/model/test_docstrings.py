@@ -5,7 +5,8 @@ import importlib
 
 import pytest
 
-MODULES = ["model.equations", "model.fitting", "model.profile_fit", "model.regimes", "model.synthetic"]
+MODULES = ["model.equations", "model.flow_angle_fit", "model.joint_fit", "model.profile_fit", "model.regimes", "model.synthetic",
+           "model.velocity_fit"]
 """The model modules that document their API by examples; tests/test_doctests.py runs every package's."""
 
 
