@@ -1,4 +1,4 @@
-"""Fits give back the parameters of synthetic profiles, say when a profile is degenerate,
+"""Fits of one profile give back the parameters of synthetic profiles, say when a profile is degenerate,
 and their error bars cover the truth as often as they claim."""
 
 import itertools
@@ -9,15 +9,7 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
-from model import (
-    JointProfile,
-    FitError,
-    fit_profiles_jointly,
-    fit_flow_angle,
-    fit_profile,
-    flowing_layer_thickness,
-    velocity_profile,
-)
+from model import FitError, fit_profile, flowing_layer_thickness, velocity_profile
 from model.synthetic import depth_grid, synthetic_profile
 
 # The parameter box the tests span: a small DEM drum (R ~ 4, slope 0.42-0.64,
@@ -215,86 +207,6 @@ def test_fit_profile_rejects_bad_input(args, kwargs, pattern):
 def test_fit_profile_needs_six_points():
     with pytest.raises(FitError, match=r"at least 6 points, got 5"):
         fit_profile(Z[:5], np.ones(5), np.ones(5))
-
-
-# --- campaign ---------------------------------------------------------------------------
-
-
-def _campaign(omegas, *, frame, seed, rel_noise=0.03):
-    rng = np.random.default_rng(seed)
-    runs = []
-    for omega in omegas:
-        R = flowing_layer_thickness(H=H, omega=omega, gamma0=0.63)
-        z = depth_grid(gamma0=0.63, lam=3.62, R=R)
-        drum = {"omega": omega, "H": H} if frame == "lab" else {}
-        v, v_err = synthetic_profile(z, gamma0=0.63, lam=3.62, R=R, rel_noise=rel_noise, rng=rng, **drum)
-        runs.append({"z": z, "v": v, "v_err": v_err, "omega": omega, "H": H, "frame": frame, "label": f"omega={omega}"})
-    return runs
-
-
-@pytest.mark.parametrize("frame", ["lab", "bed"])
-@pytest.mark.parametrize("thickness", ["eq17", "free"])
-def test_campaign_gives_back_the_shared_parameters(frame, thickness):
-    omegas = (0.001, 0.002, 0.004)
-    fit = fit_profiles_jointly(_campaign(omegas, frame=frame, seed=9), thickness=thickness)
-    assert fit.converged
-    assert abs(fit.gamma0 - 0.63) <= 4 * fit.gamma0_err
-    assert abs(fit.lam - 3.62) <= 4 * fit.lam_err
-    R_true = [flowing_layer_thickness(H=H, omega=o, gamma0=0.63) for o in omegas]
-    assert np.all(np.abs(fit.R - R_true) <= 4 * fit.R_err + 1e-12)
-    assert fit.labels == tuple(f"omega={o}" for o in omegas)
-    json.dumps(fit.to_dict(), allow_nan=False)
-
-
-def test_campaign_noise_free_is_exact():
-    runs = []
-    for omega in (0.001, 0.003):
-        R = flowing_layer_thickness(H=H, omega=omega, gamma0=0.63)
-        z = depth_grid(gamma0=0.63, lam=3.62, R=R)
-        v = velocity_profile(z, gamma0=0.63, lam=3.62, R=R, omega=omega, H=H)
-        runs.append(JointProfile(z=z, v=v, v_err=np.full_like(z, 1e-3), omega=omega, H=H, frame="lab"))
-    fit = fit_profiles_jointly(runs, thickness="eq17")
-    assert_allclose([fit.gamma0, fit.lam], [0.63, 3.62], rtol=1e-8)
-    assert fit.chi2_red < 1e-12
-
-
-def test_campaign_rejects_bad_input():
-    runs = _campaign((0.001, 0.002), frame="bed", seed=2)
-    with pytest.raises(ValueError, match=r"^thickness='tied' must be"):
-        fit_profiles_jointly(runs, thickness="tied")
-    with pytest.raises(ValueError, match=r"^profiles\[1\] needs omega > 0 and H"):
-        fit_profiles_jointly([runs[0], {**runs[1], "omega": 0.0}], thickness="eq17")
-    with pytest.raises(ValueError, match=r"^profiles\[0\] needs the key 'v_err'"):
-        fit_profiles_jointly([{k: v for k, v in runs[0].items() if k != "v_err"}])
-    with pytest.raises(ValueError, match=r"^profiles\[0\] has unknown keys \['velocity'\]"):
-        fit_profiles_jointly([{**runs[0], "velocity": 1.0}])
-    with pytest.raises(ValueError, match=r"^profiles\[0\]: v contains nan"):
-        fit_profiles_jointly([{**runs[0], "v": np.full_like(runs[0]["v"], np.nan)}])
-
-
-# --- Eq. 14 ------------------------------------------------------------------------------
-
-
-def test_flow_angle_fit_known_errors():
-    # equal errors s on a straight line: var(p) = s^2 / sum (omega - mean)^2,
-    # var(phi_M) = s^2 sum omega^2 / (n sum (omega - mean)^2)
-    omega = np.array([0.0005, 0.001, 0.002, 0.003, 0.004])
-    phi_M, p, s = math.radians(27.5), 32.6, 1e-3
-    noise = np.array([1, -1, 0.5, -0.5, 0.0]) * 1e-4  # small, so chi2_red < 1 and no widening
-    fit = fit_flow_angle(omega, phi_M + p * omega + noise, np.full(5, s))
-    sxx = float(np.sum((omega - omega.mean()) ** 2))
-    assert_allclose(fit.p_err, s / math.sqrt(sxx), rtol=1e-10)
-    assert_allclose(fit.phi_M_err, s * math.sqrt(np.sum(omega**2) / (5 * sxx)), rtol=1e-10)
-    assert abs(fit.p - p) < 3 * fit.p_err and abs(fit.phi_M - phi_M) < 3 * fit.phi_M_err
-
-
-def test_flow_angle_fit_rejects_bad_input():
-    with pytest.raises(FitError, match="at least 3 points"):
-        fit_flow_angle([0.001, 0.002], [0.5, 0.55])
-    with pytest.raises(FitError, match="two different rotation rates"):
-        fit_flow_angle([0.001] * 3, [0.5, 0.55, 0.6])
-    with pytest.raises(ValueError, match=r"^theta contains nan"):
-        fit_flow_angle([0.001, 0.002, 0.003], [0.5, np.nan, 0.6])
 
 
 def test_profile_the_model_does_not_describe_exactly():
