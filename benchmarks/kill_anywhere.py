@@ -1,6 +1,6 @@
 """Kill anywhere: SIGKILL the one-case smoke workflow inside each rule, run it again, compare with an uninterrupted run.
 
-The campaign and the checks are those of ``tests/workflow/kill_anywhere.py``
+The campaign and the checks are those of ``drumflow/kill_anywhere.py``
 (one smoke drum at Omega = 0.03, 346 grains, its fit and the campaign's
 verdicts as targets). This script runs
 
@@ -33,7 +33,6 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import json
 import random
 import shutil
@@ -42,13 +41,13 @@ import time
 from dataclasses import asdict
 from pathlib import Path
 
+import numpy as np
+import yaml
+
+from drumflow import kill_anywhere as kill
+from drumflow_base.cli import ArgumentParser
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-import numpy as np  # noqa: E402
-import yaml  # noqa: E402
-
-from tests.workflow import kill_anywhere as kill  # noqa: E402
 
 AIMS = (
     ("render_deck", 0.0, 0.9),
@@ -97,11 +96,20 @@ def trial(index: int, rule: str, lo: float, hi: float, cpu: dict, rng: random.Ra
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--workdir", type=Path, default=Path("/tmp/kill_anywhere"))
+    parser = ArgumentParser(prog="kill_anywhere.py", description=__doc__.split("\n\n")[0])
+    parser.add_argument("--workdir", type=Path, default=Path("/tmp/kill_anywhere"),
+                        help="emptied and filled with the runs: a new or empty folder, or one this script filled")
     parser.add_argument("--seed", type=int, default=1, help="seed of the random kill moments")
     parser.add_argument("--output", type=Path, default=ROOT / "benchmarks" / "results" / "kill_anywhere.json")
     args = parser.parse_args(argv)
+    # Checked before the quarter of an hour of runs: the folder is deleted whole, the result written at the end.
+    if args.workdir.exists() and not args.workdir.is_dir():
+        parser.error(f"--workdir {args.workdir}: not a folder")
+    if args.workdir.is_dir() and any(args.workdir.iterdir()) and not (args.workdir / "config-seed1.yaml").is_file():
+        parser.error(f"--workdir {args.workdir}: holds files but no config-seed1.yaml, so it is not a folder this"
+                     " script filled; it would be deleted whole: give a new or empty folder")
+    if not args.output.parent.is_dir():
+        parser.error(f"--output {args.output}: no folder {args.output.parent}")
     rng = random.Random(args.seed)
     base = args.workdir
     shutil.rmtree(base, ignore_errors=True)

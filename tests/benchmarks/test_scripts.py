@@ -79,3 +79,25 @@ def test_stiffness_law_refuses_a_table_without_the_sweep_in_one_line(tmp_path):
     assert done.stderr.strip().splitlines() == [
         f"stiffness_law: {table}: 1 measured Young's moduli for decay_length; at least 4 are needed"]
     assert not (tmp_path / "law.json").exists()
+
+
+# kill_anywhere.py runs the smoke workflow seven times and kills it eight (a quarter of an hour): only its refusals
+# of bad input are run here; the harness itself is drumflow.kill_anywhere, run by tests/workflow/test_kill_anywhere.py.
+def test_kill_anywhere_refuses_to_delete_a_folder_it_did_not_fill_in_one_line(tmp_path):
+    (tmp_path / "notes.txt").write_text("mine\n")
+    output = tmp_path / "kill.json"
+    done = _run("benchmarks/kill_anywhere.py", "--workdir", str(tmp_path), "--output", str(output))
+    assert done.returncode == 2 and done.stdout == ""
+    [line] = done.stderr.strip().splitlines()
+    assert line.startswith(f"error: kill_anywhere.py: --workdir {tmp_path}: holds files but no config-seed1.yaml")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["notes.txt"]
+
+
+def test_kill_anywhere_refuses_an_output_in_a_missing_folder_before_running(tmp_path):
+    done = _run("benchmarks/kill_anywhere.py", "--workdir", str(tmp_path / "runs"),
+                "--output", str(tmp_path / "missing" / "kill.json"))
+    assert done.returncode == 2
+    assert done.stderr.strip().splitlines() == [
+        f"error: kill_anywhere.py: --output {tmp_path / 'missing' / 'kill.json'}: no folder {tmp_path / 'missing'}"
+        " (see --help)"]
+    assert not (tmp_path / "runs").exists()

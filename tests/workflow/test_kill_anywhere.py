@@ -1,6 +1,6 @@
 """Kill anywhere: the one-case smoke workflow, SIGKILLed in LIGGGHTS and again in the profiles or a fit.
 
-The checks and the campaign are in ``tests/workflow/kill_anywhere.py``. An
+The checks and the campaign are in ``drumflow/kill_anywhere.py``. An
 uninterrupted run is the reference; a second run of the same config and
 seed is killed with SIGKILL at a random point of run_liggghts, started again
 and killed at a random point of coarse_grain_profiles or fit_profile, then
@@ -21,8 +21,8 @@ import random
 
 import pytest
 
+from drumflow import kill_anywhere as kill
 from drumflow_base.profile_table import PROFILE_COLUMNS
-from tests.workflow import kill_anywhere as kill
 
 pytestmark = [pytest.mark.workflow, pytest.mark.dem]
 

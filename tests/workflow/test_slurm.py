@@ -40,7 +40,7 @@ def cluster(tmp_path_factory):
 
 
 def test_one_smoke_case_runs_through_slurm_with_mpi_ranks_from_threads(cluster, tmp_path):
-    # The short phases of tests/workflow/kill_anywhere.py: what is tested is the plumbing, not the physics.
+    # The short phases of drumflow/kill_anywhere.py: what is tested is the plumbing, not the physics.
     config = write_config(tmp_path / "slurm.yaml", campaign={
         "name": "slurm", "set": {"phases.transient": {"seconds": 0.5}, "phases.average": {"seconds": 0.6}},
         "groups": [{"scene": "smoke", "label": "h10", "sweep": {"drum.omega": [0.03]}}]})

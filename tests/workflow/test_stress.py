@@ -1,7 +1,7 @@
 """The stress and the rivals in the workflow: a two-case campaign with the contact lists on for one case only.
 
 The smoke drum at Omega = 0.03 with a 0.5 s transient and a 0.6 s average
-(as tests/workflow/kill_anywhere.py runs it), once with ``output.contacts``
+(as drumflow/kill_anywhere.py runs it), once with ``output.contacts``
 and once without. A dry run of the whole campaign must plan a
 ``coarse_grain_stress`` job for the first case only, one ``rank_rivals``,
 and a judge that reads the first case's stress profile; a dry run of a

@@ -2,11 +2,15 @@
 
 Shared by ``tests/workflow/test_kill_anywhere.py`` (two kills in make test)
 and ``benchmarks/kill_anywhere.py`` (eight trials and five seeds, the
-committed result). The campaign is one tiny case: the smoke drum (H = 10 d, 346
-grains) at Omega = 0.03 with a 0.5 s transient and a 0.6 s average, whose
-targets are its fit (``fit_profile``) and the campaign's verdicts
-(``judge_campaign``), so that its jobs are rendering, LIGGGHTS,
-coarse-graining and the two fits (no analysis variants).
+committed result). It runs the checkout's own workflow (its ``Snakefile``
+and ``config/smoke.yaml``, :data:`REPO`) with the ``snakemake`` beside the
+running Python, as the editable install of ``make install`` has them.
+
+The campaign is one tiny case: the smoke drum (H = 10 d, 346 grains) at
+Omega = 0.03 with a 0.5 s transient and a 0.6 s average, whose targets are
+its fit (``fit_profile``) and the campaign's verdicts (``judge_campaign``),
+so that its jobs are rendering, LIGGGHTS, coarse-graining and the two fits
+(no analysis variants).
 
 A kill is aimed by the job's own progress: the wanted rule's job has been
 logged as started in Snakemake's log, its processes (the rule's script and
@@ -37,6 +41,7 @@ import os
 import re
 import signal
 import subprocess
+import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -44,13 +49,41 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from tests.workflow.workflow_helpers import CONFIG_DIR, run_snakemake, snakemake_command
+REPO = Path(__file__).resolve().parents[1]
+"""The drumflow checkout whose workflow is run (its Snakefile and config/)."""
+CONFIG_DIR = REPO / "config"
+SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
 
 CAMPAIGN = "kill"
 CASE = "kill_h10_omega0.03"
 STAGES = ("render_deck", "run_liggghts", "coarse_grain_profiles", "fit_profile", "judge_campaign")
 TARGETS = (f"results/fit_profile/{CASE}/fit.json", f"results/judge_campaign/{CAMPAIGN}/campaign.json")
 DECK_FILES = ("in.drum", "in.resume", "physics.lmp", "rotate.lmp")
+
+
+def snakemake_command(workdir: Path, *args: str) -> list[str]:
+    """The command line of Snakemake on the repository's workflow, run in `workdir`."""
+    return [SNAKEMAKE, "--snakefile", str(REPO / "Snakefile"), "--directory", str(workdir), *args]
+
+
+def run_snakemake(workdir: Path, *args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
+    """Run Snakemake to the end (in its own process group, killed whole on a time-out).
+
+    Raises
+    ------
+    RuntimeError
+        If it has not finished within `timeout` seconds, with the end of its output.
+    """
+    with subprocess.Popen(snakemake_command(workdir, *args), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                          text=True, start_new_session=True, cwd=workdir) as process:
+        try:
+            output, _ = process.communicate(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(process.pid, signal.SIGKILL)
+            output, _ = process.communicate()
+            raise RuntimeError(f"snakemake {' '.join(args)} did not finish within {timeout:.0f} s:\n"
+                               f"{output[-4000:]}") from None
+    return subprocess.CompletedProcess(process.args, process.returncode, output, "")
 
 
 def write_config(path: Path, seed: int = 1) -> Path:
