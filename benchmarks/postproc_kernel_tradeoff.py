@@ -33,13 +33,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from postproc.dumps import expand_dump_paths, read_dumps
+from postproc.geometry import DrumGeometry
+from postproc.profiles import ProfileSettings, coarse_grain
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from postproc.dumps import expand_dump_paths, read_dumps  # noqa: E402
-from postproc.geometry import DrumGeometry  # noqa: E402
-from postproc.profiles import ProfileSettings, coarse_grain  # noqa: E402
-
 RUN = ROOT / "runs" / "postproc_ave_spatial" / "case"
 CASES = [
     ("heaviside", 0.25, 3.0),

@@ -44,9 +44,6 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
 from drumflow.campaign.rivals import (
     COMPARISON_COLUMNS,
     comparison_rows,

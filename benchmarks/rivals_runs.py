@@ -51,16 +51,13 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from drumflow_base.run_record import children_cpu_s, read_diagnostics, read_scene  # noqa: E402
-from postproc.contacts import read_contacts  # noqa: E402
-from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps  # noqa: E402
-from postproc.geometry import DrumGeometry, strip_sampled_width  # noqa: E402
-from postproc.kernels import make_kernel, spread_to_bins  # noqa: E402
-from postproc.profiles import ProfileSettings  # noqa: E402
-from postproc.stress import (  # noqa: E402
+from drumflow_base.run_record import children_cpu_s, read_diagnostics, read_scene
+from postproc.contacts import read_contacts
+from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps
+from postproc.geometry import DrumGeometry, strip_sampled_width
+from postproc.kernels import make_kernel, spread_to_bins
+from postproc.profiles import ProfileSettings
+from postproc.stress import (
     coarse_grain_stress_frames,
     density_from_scene,
     friction_from_scene,
@@ -68,6 +65,7 @@ from postproc.stress import (  # noqa: E402
     write_stress_profile,
 )
 
+ROOT = Path(__file__).resolve().parents[1]
 RUNS = ROOT / "runs" / "rivals"
 RESULTS = ROOT / "benchmarks" / "results" / "rivals"
 SCENE = ROOT / "dem_cases" / "scenes" / "default.yaml"

@@ -55,13 +55,11 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
 from drumflow.campaign.statistics import verdict_from_bounds
 from drumflow.campaign.tradeoff import compare_to_reference, error_law, pooled_scatter
 from drumflow_base.run_record import DiagnosticsRecord, SceneRecord, read_diagnostics, read_scene
 
+ROOT = Path(__file__).resolve().parents[1]
 CAMPAIGN_CONFIG = yaml.safe_load((ROOT / "benchmarks" / "tradeoff.yaml").read_text())
 BASE_SETTINGS = CAMPAIGN_CONFIG["coarse_grain"]
 """The tradeoff campaign's coarse_grain block, which every re-analysis starts from."""

@@ -29,7 +29,6 @@ from pathlib import Path
 from drumflow_base.run_record import read_diagnostics, read_scene
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
 OUT = ROOT / "benchmarks" / "results"
 
 

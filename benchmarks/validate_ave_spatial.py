@@ -47,14 +47,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from drumflow_base.run_record import read_scene
+from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps
+from postproc.geometry import DrumGeometry, FreeSurface
+from postproc.profiles import ProfileSettings, coarse_grain
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from drumflow_base.run_record import read_scene  # noqa: E402
-from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps  # noqa: E402
-from postproc.geometry import DrumGeometry, FreeSurface  # noqa: E402
-from postproc.profiles import ProfileSettings, coarse_grain  # noqa: E402
-
 RUN_ROOT = ROOT / "runs" / "postproc_ave_spatial"
 RESULTS = ROOT / "benchmarks" / "results"
 BLOCK_FRAMES = 20

@@ -21,15 +21,8 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
-import sys
 import tempfile
 from pathlib import Path
-
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "benchmarks"))
-
-from tradeoff import BASE_SETTINGS, FIT_SETTINGS
 
 from dem_cases.deck import render_deck
 from dem_cases.runner import run_case
@@ -38,6 +31,7 @@ from drumflow_base.io import write_json
 from model import fit_profile_file
 from postproc.geometry import DrumGeometry
 from postproc.profiles import ProfileSettings, coarse_grain_dumps
+from tradeoff import BASE_SETTINGS, FIT_SETTINGS  # benchmarks/tradeoff.py, beside this script
 
 SEEDS = (1, 2, 3, 4, 5)
 
