@@ -10,13 +10,13 @@ sqrt(max(1, chi2_red))) and, for comparison, without that widening.
 
 Usage::
 
-    .venv/bin/python benchmarks/model_coverage.py [--trials 400] [--seed 20030101]
+    .venv/bin/python benchmarks/model_coverage.py [--trials 400] [--seed 20030101] [-o CSV]
 
 writes benchmarks/results/model_coverage.csv (one row per configuration and
-parameter) and prints it.
+parameter) and prints it. Its cheapest run, ``--trials 2 -o CSV``, takes a
+second.
 """
 
-import argparse
 import csv
 import math
 import sys
@@ -25,7 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from drumflow_base.io import atomic_open
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import atomic_open, check_output_path
 from model import fit_profile, flowing_layer_thickness, velocity_profile
 from model.synthetic import depth_grid, synthetic_profile
 
@@ -115,11 +116,14 @@ def run(trials, seed):
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--trials", type=int, default=400, help="trials per configuration (default 400)")
     parser.add_argument("--seed", type=int, default=20030101, help="random seed (default 20030101)")
     parser.add_argument("-o", "--output", default=str(Path(__file__).parent / "results" / "model_coverage.csv"))
     args = parser.parse_args(argv)
+    if args.trials < 1:
+        parser.error(f"--trials {args.trials}: allowed: an integer >= 1")
+    check_output_path(args.output)
     rows = run(args.trials, args.seed)
     with atomic_open(args.output) as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
@@ -132,4 +136,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

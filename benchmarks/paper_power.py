@@ -8,13 +8,14 @@ gamma0 = 0.65, lambda = 2.85, theta = 37.65 deg at Omega = 0.004, taken with
 Phi_M = 34 deg) and its errors scaled from 2 s to 10 s of averaging (1.3% of
 v in the layer to 0.6%, theta to 0.1 deg). The fraction of holds per claim
 is then the chance that the campaign decides for the model if the model is
-right. Writes benchmarks/results/verdicts/paper_power.csv.
+right. Writes benchmarks/results/verdicts/paper_power.csv (``-o`` to change
+it); ``--campaigns 1`` is its cheapest run, a few seconds.
 
     .venv/bin/python benchmarks/paper_power.py --campaigns 20
 """
 
-import argparse
 import math
+import sys
 import tempfile
 from collections import Counter
 from pathlib import Path
@@ -24,7 +25,8 @@ import pandas as pd
 from drumflow.campaign.judge import judge_campaign, read_case_table
 from drumflow.campaign.synthetic import Truth, write_synthetic_campaign
 from drumflow.campaign.verdicts import CLAIMS
-from drumflow_base.io import atomic_open
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import atomic_open, check_output_path
 
 LAYOUT = [{"omega": w, "H": 75.0} for w in (0.001, 0.002, 0.003, 0.004)]
 TRUTH = Truth(gamma0=0.65, lam=2.85, phi_M_deg=34.0, p=math.radians(37.65 - 34.0) / 0.004,
@@ -32,10 +34,13 @@ TRUTH = Truth(gamma0=0.65, lam=2.85, phi_M_deg=34.0, p=math.radians(37.65 - 34.0
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--campaigns", type=int, default=20)
     parser.add_argument("-o", "--output", type=Path, default=Path("benchmarks/results/verdicts/paper_power.csv"))
     args = parser.parse_args(argv)
+    if args.campaigns < 1:
+        parser.error(f"--campaigns {args.campaigns}: allowed: an integer >= 1")
+    check_output_path(args.output)
     outcomes = []
     for i in range(args.campaigns):
         with tempfile.TemporaryDirectory(prefix="drumflow-paper-") as tmp:
@@ -54,4 +59,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

@@ -13,10 +13,11 @@ maximum, against the same series averaged for a fixed length.
     .venv/bin/python benchmarks/stopping_coverage.py [--replicates 1000] [--seed 1]
 
 writes ``benchmarks/results/stopping_coverage.csv`` (one row per
-correlation time, target and rule: ``confirm`` checks in a row) and prints it.
+correlation time, target and rule: ``confirm`` checks in a row; ``-o`` to
+change it) and prints it. ``--replicates 5`` is its cheapest run, a few
+seconds.
 """
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -25,16 +26,21 @@ import numpy as np
 import pandas as pd
 
 from drumflow.campaign.stopping import sequential_coverage
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import check_output_path
 
 OUT = Path(__file__).parent / "results" / "stopping_coverage.csv"
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--replicates", type=int, default=1000)
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("-o", "--output", type=Path, default=OUT)
     args = parser.parse_args(argv)
+    if args.replicates < 1:
+        parser.error(f"--replicates {args.replicates}: allowed: an integer >= 1")
+    check_output_path(args.output)
     rows = []
     rng = np.random.default_rng(args.seed)
     # The demo runs: 75 frames of averaging, theta's correlation time 2-6 frames.
@@ -53,4 +59,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

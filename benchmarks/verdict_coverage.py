@@ -6,23 +6,28 @@ judge does (drumflow.campaign.shapes), and the fraction of 95% intervals
 (statistical and window-systematic errors together) that cover the truth is
 counted: 0 for the layer's and the creep's curvature, 1 for the creep length
 over lambda/2, and the true gamma0 for the layer slope. Writes
-benchmarks/results/verdict_coverage.csv.
+benchmarks/results/verdict_coverage.csv (``-o`` to change it); ``--cases 2``
+is its cheapest run, a few seconds.
 
     .venv/bin/python benchmarks/verdict_coverage.py --cases 300
 """
 
-import argparse
+import sys
 from pathlib import Path
 
 from drumflow.campaign.synthetic import interval_coverage
-from drumflow_base.io import atomic_open
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import atomic_open, check_output_path
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=300)
     parser.add_argument("-o", "--output", type=Path, default=Path("benchmarks/results/verdict_coverage.csv"))
     args = parser.parse_args(argv)
+    if args.cases < 1:
+        parser.error(f"--cases {args.cases}: allowed: an integer >= 1")
+    check_output_path(args.output)
     table = interval_coverage(args.cases)
     with atomic_open(args.output) as handle:
         table.to_csv(handle, index=False, float_format="%.4g")
@@ -31,4 +36,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

@@ -101,3 +101,74 @@ def test_kill_anywhere_refuses_an_output_in_a_missing_folder_before_running(tmp_
         f"error: kill_anywhere.py: --output {tmp_path / 'missing' / 'kill.json'}: no folder {tmp_path / 'missing'}"
         " (see --help)"]
     assert not (tmp_path / "runs").exists()
+
+
+def _csv_rows(path):
+    import csv
+
+    with open(path, newline="") as handle:
+        return list(csv.DictReader(handle))
+
+
+def test_model_coverage_in_two_trials_writes_a_row_per_configuration_and_parameter(tmp_path):
+    out = tmp_path / "coverage.csv"
+    done = _run("benchmarks/model_coverage.py", "--trials", "2", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    rows = _csv_rows(out)
+    assert [(r["config"], r["parameter"]) for r in rows][:3] == [
+        ("bed_asymptotic", "gamma0"), ("bed_asymptotic", "lam"), ("bed_asymptotic", "R")]
+    assert len(rows) == 15 and len({r["config"] for r in rows}) == 5
+    assert all(r["trials"] == "2" and int(r["fitted"]) + int(r["failures"]) == 2 for r in rows)
+    assert all(0.0 <= float(r["coverage_2sigma"]) <= 1.0 for r in rows if r["fitted"] != "0")
+    assert done.stdout.splitlines()[0].startswith("config,form,frame,errors,parameter,trials")
+
+
+def test_model_coverage_refuses_no_trials_in_one_line(tmp_path):
+    done = _run("benchmarks/model_coverage.py", "--trials", "0", "-o", str(tmp_path / "coverage.csv"))
+    assert done.returncode == 2 and done.stdout == ""
+    assert done.stderr.strip().splitlines() == [
+        "error: model_coverage.py: --trials 0: allowed: an integer >= 1 (see --help)"]
+    assert not (tmp_path / "coverage.csv").exists()
+
+
+def test_paper_power_judges_one_synthetic_paper_campaign_claim_by_claim(tmp_path):
+    from drumflow.campaign.verdicts import CLAIMS
+
+    out = tmp_path / "power.csv"
+    done = _run("benchmarks/paper_power.py", "--campaigns", "1", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    rows = _csv_rows(out)
+    assert [r["claim_id"] for r in rows] == list(CLAIMS)
+    for row in rows:  # one campaign: each claim has exactly one verdict
+        shares = [float(row[v]) for v in ("holds", "fails", "inconclusive", "not tested")]
+        assert row["campaigns"] == "1" and sorted(shares) == [0.0, 0.0, 0.0, 1.0], row
+    assert "R_scaling" in done.stdout
+
+
+def test_paper_power_refuses_no_campaigns_in_one_line(tmp_path):
+    done = _run("benchmarks/paper_power.py", "--campaigns", "0", "-o", str(tmp_path / "power.csv"))
+    assert done.returncode == 2 and done.stdout == "" and not (tmp_path / "power.csv").exists()
+    assert done.stderr.strip().splitlines() == [
+        "error: paper_power.py: --campaigns 0: allowed: an integer >= 1 (see --help)"]
+
+
+def test_verdict_coverage_in_two_cases_counts_every_measure(tmp_path):
+    out = tmp_path / "coverage.csv"
+    done = _run("benchmarks/verdict_coverage.py", "--cases", "2", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    rows = _csv_rows(out)
+    assert [r["measure"] for r in rows] == ["layer_curvature", "creep_curvature", "creep_stretch",
+                                            "creep_length_ratio", "creep_over_layer_lambda", "layer_slope"]
+    for row in rows:
+        assert int(row["cases"]) <= 2 and float(row["covered_68"]) <= float(row["covered_95"]) <= 1.0, row
+        assert float(row["median_half_width_95"]) > 0
+
+
+def test_stopping_coverage_in_five_replicates_fills_its_grid(tmp_path):
+    out = tmp_path / "stopping.csv"
+    done = _run("benchmarks/stopping_coverage.py", "--replicates", "5", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    rows = _csv_rows(out)
+    grid = {(float(r["tau"]), float(r["target_at"]), int(r["confirm"])) for r in rows}
+    assert len(rows) == 18 and grid == {(t, a, c) for t in (1.0, 3.0, 6.0) for a in (0.25, 0.5, 0.75) for c in (1, 2)}
+    assert all(r["replicates"] == "5" and 0.0 <= float(r["coverage_stopped"]) <= 1.0 for r in rows)
