@@ -22,13 +22,12 @@ Usage::
         --runs /work/tradeoff-timestep-run 'tradeoff_timestep_timestep_fraction0.15_seed*'
 
 writes benchmarks/results/seed_coverage.json (``-o`` to change it). With no
-``--runs`` only the first measurement is made. The sub-window profiles go to
-a temporary folder.
+``--runs`` only the first measurement is made, in a second. The sub-window
+profiles go to a temporary folder.
 """
 
 from __future__ import annotations
 
-import argparse
 import itertools
 import json
 import math
@@ -41,7 +40,8 @@ import numpy as np
 import pandas as pd
 
 from drumflow.campaign.tradeoff import seed_pulls
-from drumflow_base.io import write_json
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import check_output_path, write_json
 
 REPO = Path(__file__).resolve().parents[1]
 RUNS_CSV = REPO / "benchmarks" / "results" / "tradeoff_runs.csv"
@@ -164,21 +164,22 @@ def within_runs(workdir: Path, pattern: str) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", nargs=2, metavar=("WORKDIR", "PATTERN"),
                         help="a workflow folder and a glob of its run folders, for the sub-window measurement")
     parser.add_argument("-o", "--output", type=Path, default=OUTPUT)
     args = parser.parse_args(argv)
     if not RUNS_CSV.is_file():
         parser.error(f"{RUNS_CSV} is missing")
+    if args.runs and not (Path(args.runs[0]) / "results" / "run_liggghts").is_dir():
+        parser.error(f"--runs {args.runs[0]}: no results/run_liggghts folder there")
+    check_output_path(args.output)
     summary = {"between_seeds": between_seeds(pd.read_csv(RUNS_CSV))}
     b = summary["between_seeds"]
     print(f"between seeds: {b['runs']} runs of {b['settings']} settings; rms pull {b['rms_pull']:.2f},"
           f" {b['coverage_95']:.0%} within 1.96 (95% if the claimed errors were whole)")
     if args.runs:
         workdir, pattern = Path(args.runs[0]), args.runs[1]
-        if not (workdir / "results" / "run_liggghts").is_dir():
-            parser.error(f"--runs {workdir}: no results/run_liggghts folder there")
         summary["within_runs"] = w = within_runs(workdir, pattern)
         for name in ("gamma0", "theta_deg"):
             seeds = w[f"{name}_seed_scatter_over_claimed"]
@@ -191,4 +192,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

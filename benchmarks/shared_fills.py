@@ -22,7 +22,6 @@ case the fitted gamma0 and theta of the two campaigns are compared by
 their pull, the difference over the two errors added in quadrature.
 """
 
-import argparse
 import json
 import math
 import re
@@ -33,7 +32,8 @@ from pathlib import Path
 import yaml
 
 from dem_cases.fills import fill_source
-from drumflow_base.io import write_json
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import check_output_path, write_json
 from drumflow_base.run_record import read_diagnostics, read_scene
 
 REPO = Path(__file__).resolve().parents[1]
@@ -185,7 +185,7 @@ def write_off_config(path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("shared", type=Path, nargs="?", help="the campaign folder run with dem.share_fills true")
     parser.add_argument("unshared", type=Path, nargs="?", help="the same campaign run with dem.share_fills false")
     parser.add_argument("-o", "--output", type=Path, help="write the JSON here (default: print it)")
@@ -200,13 +200,18 @@ def main(argv=None) -> int:
         write_off_config(args.write_off_config)
         return 0
     if args.write_configs is not None:
+        configs = {name: campaign_config(share, args.groups) for name, share in (("on", True), ("off", False))}
         args.write_configs.mkdir(parents=True, exist_ok=True)
-        for name, share in (("on", True), ("off", False)):
-            config = campaign_config(share, args.groups)
+        for name, config in configs.items():
             (args.write_configs / f"{name}.yaml").write_text(yaml.safe_dump(config, sort_keys=False))
         return 0
     if args.shared is None or args.unshared is None:
         parser.error("give the two campaign folders")
+    for folder in (args.shared, args.unshared):
+        if not (folder / "results" / "run_liggghts").is_dir():
+            parser.error(f"{folder}: no results/run_liggghts folder there: not a campaign's workflow folder")
+    if args.output is not None:
+        check_output_path(args.output)
     on, off = campaign_cost(args.shared), campaign_cost(args.unshared)
     result = {"shared": on, "unshared": off, "comparison": compare(on, off)}
     if args.output is None:
@@ -221,4 +226,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

@@ -172,3 +172,44 @@ def test_stopping_coverage_in_five_replicates_fills_its_grid(tmp_path):
     grid = {(float(r["tau"]), float(r["target_at"]), int(r["confirm"])) for r in rows}
     assert len(rows) == 18 and grid == {(t, a, c) for t in (1.0, 3.0, 6.0) for a in (0.25, 0.5, 0.75) for c in (1, 2)}
     assert all(r["replicates"] == "5" and 0.0 <= float(r["coverage_stopped"]) <= 1.0 for r in rows)
+
+
+def test_seed_coverage_without_runs_measures_the_committed_trade_off_runs_between_seeds(tmp_path):
+    import json
+
+    out = tmp_path / "seed_coverage.json"
+    done = _run("benchmarks/seed_coverage.py", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    between = json.loads(out.read_text())["between_seeds"]
+    assert between["source"] == "benchmarks/results/tradeoff_runs.csv"
+    assert len(between["per_setting"]) == between["settings"] >= 1
+    assert between["runs"] >= 3 * between["settings"] and all(s["seeds"] >= 3 for s in between["per_setting"])
+    assert 0.0 < between["coverage_68"] <= between["coverage_95"] <= 1.0 and between["rms_pull"] > 0
+    assert f"between seeds: {between['runs']} runs of {between['settings']} settings" in done.stdout
+
+
+def test_seed_coverage_refuses_runs_without_a_workflow_folder_before_writing(tmp_path):
+    out = tmp_path / "seed_coverage.json"
+    done = _run("benchmarks/seed_coverage.py", "--runs", str(tmp_path), "case_*", "-o", str(out))
+    assert done.returncode == 2 and done.stdout == "" and not out.exists()
+    assert done.stderr.strip().splitlines() == [
+        f"error: seed_coverage.py: --runs {tmp_path}: no results/run_liggghts folder there (see --help)"]
+
+
+def test_shared_fills_writes_the_demo_config_with_sharing_on_and_off_for_the_groups_asked(tmp_path):
+    import yaml
+
+    done = _run("benchmarks/shared_fills.py", "--write-configs", str(tmp_path / "configs"), "--groups", "h20,size")
+    assert done.returncode == 0, done.stderr
+    on, off = (yaml.safe_load((tmp_path / "configs" / f"{name}.yaml").read_text()) for name in ("on", "off"))
+    assert on["dem"]["share_fills"] is True and off["dem"]["share_fills"] is False
+    assert [g["label"] for g in on["campaign"]["groups"]] == ["h20", "size"] == [g["label"] for g in
+                                                                               off["campaign"]["groups"]]
+    assert {k: v for k, v in on.items() if k != "dem"} == {k: v for k, v in off.items() if k != "dem"}
+
+
+def test_shared_fills_names_an_unknown_group_and_writes_nothing(tmp_path):
+    done = _run("benchmarks/shared_fills.py", "--write-configs", str(tmp_path / "configs"), "--groups", "h20,h99")
+    assert done.returncode != 0 and not (tmp_path / "configs").exists()
+    assert done.stderr.strip().splitlines() == [
+        "shared_fills.py: --groups: no group labelled h99 in config/config.yaml (it has h20, h20e, size)"]
