@@ -20,7 +20,7 @@ from drumflow.campaign.verdicts import VERDICT_COLUMNS
 from drumflow.report._figures import PAPER_STYLE, new_figure, read_json, save_figure
 from drumflow.report.html import format_number, format_pm, html_table, write_fragment, write_page
 from drumflow_base.errors import DrumflowError
-from model import flow_angle
+from model import finite_lambda_thickness, flow_angle
 from model.paper import PAPER
 
 __all__ = ["R_over_lambda", "cost_table_html", "parameter_table", "plot_flow_angle", "plot_thickness", "read_verdicts",
@@ -375,6 +375,10 @@ def reference_table(campaign_json, output) -> None:
          "Eq. 14's p = &eta;<sub>&nu;</sub> cos&Phi;<sub>M</sub> |f'(-H)| / &nu;<sub>c</sub> falls as 1/H with"
          " f(z) = -z/H: the paper's H is 75 d"],
         ["H (d)", ", ".join(f"{h:g}" for h in H), "75", "", "drum radius"],
+        ["R / Eq. 17", _eq17_ratios(cases), "about 1 (Fig. 2b)", "",
+         "Eq. 17 is the leading order in &lambda;/R of the flux condition Q = 0; with the Eq. 11 profile that"
+         " condition is R&sup2; + &lambda;R + &lambda;&sup2;/2 = R<sub>17</sub>&sup2;, which removes about"
+         " &lambda;/2 from R: the ratio to it is the model's own prediction at the cases' R/&lambda;"],
         ["creep decay length (d)", format_number(mean_length, 3) + (f" (mean of {len(lengths)} cases)" if lengths else ""),
          "&lambda;/2 = 1.81", f"{EXPERIMENTS['creep_orpe_khakhar']:g} (Orpe &amp; Khakhar 2007); about"
          f" {EXPERIMENTS['creep_komatsu']:g}, whatever the flow rate (Komatsu et al. 2001)",
@@ -383,6 +387,26 @@ def reference_table(campaign_json, output) -> None:
     body = html_table(rows, ["quantity", "this campaign", "paper (Bonamy &amp; Mills 2003)", "drum experiments",
                              "what explains the difference"], caption="Reference values")
     write_page(output, "Reference values", body)
+
+
+def _eq17_ratios(cases: list[dict]) -> str:
+    """The range over `cases` of R over Eq. 17's leading order and over its finite-lambda form, each from the case's own fit."""
+    leading, finite = [], []
+    for c in cases:
+        R, lam, g0 = _number(c.get("R")), _number(c.get("lam")), _number(c.get("gamma0"))
+        H, omega = _number(c.get("H")), _number(c.get("omega"))
+        if None in (R, lam, g0, H, omega) or g0 <= 0 or omega <= 0:
+            continue
+        R17 = H * math.sqrt(4.0 * omega / (3.0 * g0))
+        leading.append(R / R17)
+        finite.append(R / finite_lambda_thickness(R17, lam))
+    if not leading:
+        return "-"
+
+    def span(values):
+        return f"{min(values):.3g}" if len(values) == 1 else f"{min(values):.3g}-{max(values):.3g}"
+
+    return f"{span(leading)} of the leading order, {span(finite)} of the finite-&lambda; form ({len(leading)} cases)"
 
 
 def R_over_lambda(case: dict) -> float | None:

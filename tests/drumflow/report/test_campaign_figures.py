@@ -78,6 +78,21 @@ def test_the_reference_table_sets_the_paper_and_the_experiments_beside_the_fit(c
         assert value in page
 
 
+def test_the_reference_table_sets_R_against_both_orders_of_eq17(campaign_json, tmp_path):
+    """The synthetic truth's R is the finite-lambda one: ratios near 1 to it, below 1 to the leading order."""
+    import re
+
+    campaign_figures.reference_table(campaign_json, tmp_path / "reference.html")
+    page = (tmp_path / "reference.html").read_text()
+    match = re.search(r"([0-9.]+)-([0-9.]+) of the leading order, ([0-9.]+)-([0-9.]+) of the finite-&lambda; form"
+                      r" \((\d+) cases\)", page)
+    assert match, "no R / Eq. 17 row"
+    lead_lo, lead_hi, fin_lo, fin_hi = (float(v) for v in match.groups()[:4])
+    assert int(match[5]) == 4
+    assert 0.9 < fin_lo <= fin_hi < 1.1
+    assert lead_hi < fin_lo
+
+
 
 def test_the_cost_table_sums_the_runners_cpu_seconds_and_shows_snakemakes_beside(tmp_path):
     import pandas as pd
