@@ -15,43 +15,59 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import sys
 from pathlib import Path
 
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.errors import DrumflowError
+from drumflow_base.io import check_output_path
+
 ROOT = Path(__file__).resolve().parents[1]
+
+
+def judged(workdir: Path, name: str) -> Path:
+    """The judge's file `name` (``cases.csv``, ``verdicts.csv``) in a finished campaign's workflow folder.
+
+    Raises
+    ------
+    FileNotFoundError
+        Naming the folder, when it holds no such file.
+    """
+    found = sorted((workdir / "results" / "judge_campaign").glob(f"*/{name}"))
+    if not found:
+        raise FileNotFoundError(f"{workdir}: no results/judge_campaign/*/{name}: not a finished campaign's folder")
+    return found[0]
 
 
 def campaign_cost(workdir: Path) -> tuple[float, int]:
     """Total LIGGGHTS CPU seconds of a campaign's runs (as benchmarks/tradeoff.py counts them), and how many."""
     from tradeoff import dem_cpu
 
-    table = next((workdir / "results" / "judge_campaign").glob("*/cases.csv"))
-    with table.open(newline="") as handle:
+    with judged(workdir, "cases.csv").open(newline="") as handle:
         cases = [row["case"] for row in csv.DictReader(handle)]
     return sum(dem_cpu(workdir, case) for case in cases), len(cases)
 
 
 def verdicts(workdir: Path) -> dict:
-    path = next((workdir / "results" / "judge_campaign").glob("*/verdicts.csv"))
-    with path.open(newline="") as handle:
+    with judged(workdir, "verdicts.csv").open(newline="") as handle:
         return {row["claim_id"]: row for row in csv.DictReader(handle)}
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("given", type=Path, help="config/decide.yaml's workflow folder")
     parser.add_argument("advised", type=Path, help="config/decide_advised.yaml's workflow folder")
     parser.add_argument("--output-dir", type=Path, default=ROOT / "benchmarks" / "results" / "advised")
     args = parser.parse_args(argv)
+    check_output_path(args.output_dir / "comparison.json")
     try:
         given, advised = verdicts(args.given), verdicts(args.advised)
         cost_given, runs_given = campaign_cost(args.given)
         cost_advised, runs_advised = campaign_cost(args.advised)
-    except (OSError, StopIteration, KeyError) as exc:
-        print(f"error: not two finished campaigns ({exc})", file=sys.stderr)
+    except (OSError, KeyError, DrumflowError) as exc:
+        print(f"error: advised_goal.py: not two finished campaigns: {exc}", file=sys.stderr)
         return 2
     rows = []
     for claim, row in given.items():
@@ -78,4 +94,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

@@ -19,13 +19,15 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
 import sys
 from pathlib import Path
 
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.errors import DrumflowError
+from drumflow_base.io import check_output_path
 from drumflow_base.run_record import read_diagnostics, read_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -34,7 +36,9 @@ OUT = ROOT / "benchmarks" / "results"
 
 def _cases(workdir: Path) -> dict[str, str]:
     """The campaign's cases, by their name without the campaign prefix."""
-    table = next((workdir / "results" / "judge_campaign").glob("*/cases.csv"))
+    from advised_goal import judged
+
+    table = judged(workdir, "cases.csv")
     campaign = table.parent.name
     with table.open(newline="") as handle:
         return {row["case"].removeprefix(campaign + "_"): row["case"] for row in csv.DictReader(handle)}
@@ -102,15 +106,19 @@ def _replayed_steps(diagnostics: dict, step: int) -> int:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("given", type=Path, help="the demo's workflow folder")
     parser.add_argument("until", type=Path, help="benchmarks/until_error.yaml's workflow folder")
     parser.add_argument("--output-dir", type=Path, default=OUT)
     args = parser.parse_args(argv)
+    check_output_path(args.output_dir / "until_error.json")
     from advised_goal import verdicts
 
     try:
         given_cases, until_cases = _cases(args.given), _cases(args.until)
+        missing = sorted(set(given_cases) - set(until_cases))
+        if missing:
+            raise ValueError(f"{args.until}: no case {', '.join(missing)} (the cases of {args.given})")
         rows = []
         for name in sorted(given_cases):
             a, b = _case_row(args.given, given_cases[name]), _case_row(args.until, until_cases[name])
@@ -125,8 +133,8 @@ def main(argv=None) -> int:
                 "theta_shift_in_err": (b["theta_deg"] - a["theta_deg"]) / b["theta_err_deg"],
             })
         given_verdicts, until_verdicts = verdicts(args.given), verdicts(args.until)
-    except (OSError, StopIteration, KeyError, ValueError) as exc:
-        print(f"error: not two finished campaigns ({exc})", file=sys.stderr)
+    except (OSError, KeyError, ValueError, DrumflowError) as exc:
+        print(f"error: until_error.py: not two finished campaigns: {exc}", file=sys.stderr)
         return 2
     args.output_dir.mkdir(parents=True, exist_ok=True)
     with (args.output_dir / "until_error.csv").open("w", newline="") as handle:
@@ -187,4 +195,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

@@ -213,3 +213,129 @@ def test_shared_fills_names_an_unknown_group_and_writes_nothing(tmp_path):
     assert done.returncode != 0 and not (tmp_path / "configs").exists()
     assert done.stderr.strip().splitlines() == [
         "shared_fills.py: --groups: no group labelled h99 in config/config.yaml (it has h20, h20e, size)"]
+
+
+# -- finished campaigns, as the workflow leaves them, holding only the files the benchmark scripts read ------------
+
+STEPS = {"fill": 40000, "transient": 50000, "average": 40000, "total": 130000}
+GRAINS = 346
+
+
+def _case_files(root, case, *, seed=1, cpu_s=100.0, gamma0=0.6, theta_deg=30.0, steps_done=None, stop=None,
+                scene_set=None):
+    """One case's files under `root`/results: its scene.json, diagnostics.json, fit.json and benchmark rows."""
+    import json
+
+    from dem_cases.spec import builtin_scene, load_scene
+
+    scene = load_scene(builtin_scene("smoke")).to_dict()
+    scene["seed"] = seed
+    for dotted, value in (scene_set or {}).items():
+        *parents, last = dotted.split(".")
+        node = scene
+        for part in parents:
+            node = node[part]
+        node[last] = value
+    record = {"scene": scene, "derived": {"steps": STEPS, "timestep_si": 2e-5, "particle_count": GRAINS}}
+    diagnostics = {"steps_done": steps_done or STEPS["total"], "steps_total": STEPS["total"], "atoms": GRAINS,
+                   "cpu_time_s": cpu_s, "wall_time_s": 1.25 * cpu_s, "liggghts_loop_time_s": 1.2 * cpu_s,
+                   "nprocs": 1, "resumed_from": []}
+    if stop is not None:
+        diagnostics["average_stop"] = stop
+    fit = {"status": "fitted", "steady": True, "steady_reason": "steady", "theta_deg": theta_deg,
+           "theta_err_deg": 0.2, "noise_floor": 3e-4,
+           "fit": {"gamma0": gamma0, "gamma0_err": 0.02, "lam": 2.0, "lam_err": 0.1,
+                   "regimes": {"exponential": {"decay_length": 1.0, "decay_length_err": 0.05}}}}
+    results = root / "results"
+    files = {f"render_deck/{case}/scene.json": record, f"run_liggghts/{case}/scene.json": record,
+             f"run_liggghts/{case}/diagnostics.json": diagnostics, f"fit_profile/{case}/fit.json": fit}
+    for name, data in files.items():
+        (results / name).parent.mkdir(parents=True, exist_ok=True)
+        (results / name).write_text(json.dumps(data))
+    for rule, wall in (("run_liggghts", 1.25 * cpu_s), ("coarse_grain_profiles", 2.0)):
+        bench = results / "benchmarks" / rule / f"{case}.tsv"
+        bench.parent.mkdir(parents=True, exist_ok=True)
+        bench.write_text(f"s\tmax_rss\tcpu_time\n{wall}\t250.0\t{0.9 * cpu_s}\n")
+
+
+def _judged_campaign(root, campaign, cases, verdicts):
+    """The judge's cases.csv, verdicts.csv and campaign.json of `campaign` over `cases` ({claim: verdict})."""
+    import json
+
+    judged = root / "results" / "judge_campaign" / campaign
+    judged.mkdir(parents=True, exist_ok=True)
+    (judged / "cases.csv").write_text("case,profiles,omega,H\n" + "".join(f"{c},p.csv,0.03,10.0\n" for c in cases))
+    (judged / "verdicts.csv").write_text("claim_id,verdict,measured\n"
+                                         + "".join(f"{k},{v},0.5\n" for k, v in verdicts.items()))
+    (judged / "campaign.json").write_text(json.dumps({
+        "verdicts": [{"claim_id": k, "verdict": v} for k, v in verdicts.items()],
+        "cases": [{"case": c} for c in cases], "form": "asymptotic", "wall_margin": 1.5}))
+
+
+def test_advised_goal_sets_the_advised_campaign_against_the_given_one(tmp_path):
+    import json
+
+    given, advised = tmp_path / "decide", tmp_path / "advised"
+    for root, campaign, costs in ((given, "decide", (100.0, 120.0)), (advised, "advised", (40.0, 50.0))):
+        cases = [f"{campaign}_h20_seed{k}" for k in (1, 2)]
+        for case, cpu in zip(cases, costs, strict=True):
+            _case_files(root, case, cpu_s=cpu)
+        verdicts = {"creep_exponential": "holds", "layer_linear": "fails" if root == given else "inconclusive"}
+        _judged_campaign(root, campaign, cases, verdicts)
+    out = tmp_path / "out"
+    done = _run("benchmarks/advised_goal.py", str(given), str(advised), "--output-dir", str(out))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "comparison.json").read_text())
+    assert summary["given"] == {"core_seconds": 220.0, "runs": 2}
+    assert summary["advised"] == {"core_seconds": 90.0, "runs": 2}
+    assert abs(summary["cpu_ratio"] - 90.0 / 220.0) < 1e-12
+    assert (summary["same_verdicts"], summary["claims"]) == (1, 2)
+    assert [row["claim"] for row in _csv_rows(out / "comparison.csv")] == ["creep_exponential", "layer_linear"]
+    assert "same verdict on 1 of 2 claims" in done.stdout
+
+
+def test_advised_goal_names_the_folder_that_is_not_a_finished_campaign(tmp_path):
+    done = _run("benchmarks/advised_goal.py", str(tmp_path), str(tmp_path), "--output-dir", str(tmp_path / "out"))
+    assert done.returncode == 2 and not (tmp_path / "out").exists()
+    assert done.stderr.strip().splitlines() == [
+        f"error: advised_goal.py: not two finished campaigns: {tmp_path}: no results/judge_campaign/*/verdicts.csv:"
+        " not a finished campaign's folder"]
+
+
+def test_until_error_pairs_the_stopped_run_with_the_full_one_and_replays_its_checks(tmp_path):
+    import json
+
+    given, until = tmp_path / "given", tmp_path / "until"
+    start = STEPS["fill"] + STEPS["transient"]
+    checks = [{"step": start + 10000, "steady": True, "errors": {"gamma0": 0.08, "theta": 0.02}},
+              {"step": start + 15000, "steady": True, "errors": {"gamma0": 0.045, "theta": 0.009}},
+              {"step": start + 20000, "steady": True, "errors": {"gamma0": 0.04, "theta": 0.008}}]
+    stop = {"stopped": True, "met": True, "check_cpu_time_s": 2.0, "checks": checks}
+    _case_files(given, "demo_h20_omega0.02", cpu_s=100.0, gamma0=0.60)
+    _case_files(until, "until_h20_omega0.02", cpu_s=60.0, gamma0=0.62, steps_done=start + 20000, stop=stop)
+    _judged_campaign(given, "demo", ["demo_h20_omega0.02"], {"creep_exponential": "holds"})
+    _judged_campaign(until, "until", ["until_h20_omega0.02"], {"creep_exponential": "holds"})
+    out = tmp_path / "out"
+    done = _run("benchmarks/until_error.py", str(given), str(until), "--output-dir", str(out))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "until_error.json").read_text())
+    assert (summary["cases"], summary["cases_stopped"], summary["same_verdicts"]) == (1, 1, True)
+    assert abs(summary["cpu_ratio"] - 62.0 / 100.0) < 1e-12
+    assert abs(summary["particle_steps_ratio"] - (start + 20000) / STEPS["total"]) < 1e-12
+    replayed = {(r["targets"]["gamma0"], r["targets"]["theta"]): r["particle_steps"] for r in summary["replayed"]}
+    assert len(replayed) == 8 and not any(g == 0.03 for g, _ in replayed)  # never met: the record cannot tell
+    assert replayed[(0.1, 0.03)] == GRAINS * (start + 15000) and replayed[(0.05, 0.01)] == GRAINS * (start + 20000)
+    [row] = _csv_rows(out / "until_error.csv")
+    assert row["case"] == "h20_omega0.02" and float(row["gamma0_shift_in_err"]) == 1.0
+
+
+def test_until_error_names_the_case_the_second_campaign_lacks(tmp_path):
+    given, until = tmp_path / "given", tmp_path / "until"
+    _case_files(given, "demo_h20", cpu_s=100.0)
+    _judged_campaign(given, "demo", ["demo_h20"], {"creep_exponential": "holds"})
+    _case_files(until, "until_h30", cpu_s=60.0)
+    _judged_campaign(until, "until", ["until_h30"], {"creep_exponential": "holds"})
+    done = _run("benchmarks/until_error.py", str(given), str(until), "--output-dir", str(tmp_path / "out"))
+    assert done.returncode == 2 and not (tmp_path / "out").exists()
+    assert done.stderr.strip().splitlines() == [
+        f"error: until_error.py: not two finished campaigns: {until}: no case h20 (the cases of {given})"]
