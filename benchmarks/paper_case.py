@@ -19,12 +19,13 @@ Usage (the run takes about 45 min alone on two cores)::
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
+import sys
 from pathlib import Path
 
-from drumflow_base.io import write_json
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import check_output_path, write_json
 from drumflow_base.run_record import read_diagnostics, read_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -59,7 +60,7 @@ def summarize(workdir: Path, config: str) -> dict:
     """The summary of the single case of a finished workflow folder."""
     runs = sorted((workdir / "results" / "run_liggghts").glob("*/diagnostics.json"))
     if len(runs) != 1:
-        raise SystemExit(f"{workdir}: expected one finished run_liggghts case, found {len(runs)}")
+        raise SystemExit(f"paper_case.py: {workdir}: expected one finished run_liggghts case, found {len(runs)}")
     case = runs[0].parent.name
     diagnostics = read_diagnostics(runs[0], require=("cpu_time_s", "atoms", "steps_done", "steps_total",
                                                         "wall_time_s", "nprocs"))
@@ -70,13 +71,20 @@ def summarize(workdir: Path, config: str) -> dict:
         values = fit.get("fit") or {}
         creep = (values.get("regimes") or {}).get("exponential") or {}
     else:  # a run to the campaign's verdicts only: the judge's record of the case
-        [fit] = [c for c in json.loads(next((workdir / "results" / "judge_campaign").glob("*/campaign.json"))
-                                       .read_text())["cases"] if c["case"] == case]
-        values = creep = fit
+        judged = [c for path in sorted((workdir / "results" / "judge_campaign").glob("*/campaign.json"))
+                  for c in json.loads(path.read_text())["cases"] if c["case"] == case]
+        if len(judged) != 1:
+            raise SystemExit(f"paper_case.py: {workdir}: no {fit_path.relative_to(workdir)} and"
+                             f" {len(judged)} judged campaigns hold {case}: fit or judge the case first")
+        fit = values = creep = judged[0]
     stop = diagnostics.average_stop or {}
     cpu = diagnostics.cpu_time_s
-    with (workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv").open(newline="") as handle:
-        snakemake_cpu = float(list(csv.DictReader(handle, delimiter="\t"))[-1]["cpu_time"])
+    bench = workdir / "results" / "benchmarks" / "run_liggghts" / f"{case}.tsv"
+    try:
+        with bench.open(newline="") as handle:
+            snakemake_cpu = float(list(csv.DictReader(handle, delimiter="\t"))[-1]["cpu_time"])
+    except (OSError, IndexError, KeyError, ValueError) as exc:
+        raise SystemExit(f"paper_case.py: {bench}: not a Snakemake benchmark with a cpu_time ({exc!r})") from None
     work = diagnostics.atoms * diagnostics.steps_done
     return {
         "config": config,
@@ -116,13 +124,13 @@ def summarize(workdir: Path, config: str) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("workdir", type=Path, help="the finished workflow folder of one case")
     parser.add_argument("config", help="the campaign config it ran (recorded, not read)")
     parser.add_argument("-o", "--output", type=Path, required=True)
     args = parser.parse_args(argv)
+    check_output_path(args.output)
     summary = summarize(args.workdir, args.config)
-    args.output.parent.mkdir(parents=True, exist_ok=True)
     write_json(args.output, summary)
     print(f"{summary['case']}: {summary['core_hours']:.3f} core-hours (goal {GOAL_CORE_HOURS}), steady "
           f"{summary['steady']}, fit {summary['status']}, gamma0 {summary['gamma0']} +- {summary['gamma0_err']}, "
@@ -131,4 +139,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

@@ -43,7 +43,6 @@ Usage::
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -57,6 +56,9 @@ import yaml
 
 from drumflow.campaign.statistics import verdict_from_bounds
 from drumflow.campaign.tradeoff import compare_to_reference, error_law, pooled_scatter
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.errors import DrumflowError
+from drumflow_base.io import check_output_path
 from drumflow_base.run_record import DiagnosticsRecord, SceneRecord, read_diagnostics, read_scene
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -504,7 +506,7 @@ def error_laws(table: list[dict]) -> dict:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("tradeoff", type=Path, help="the --directory benchmarks/tradeoff.yaml ran in")
     parser.add_argument("--ranks", type=Path, help="the --directory benchmarks/tradeoff_ranks.yaml ran in")
     parser.add_argument("--decide", type=Path, help="the --directory config/decide.yaml ran in")
@@ -518,6 +520,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     if args.from_runs is not None and (args.ranks or args.decide or args.walls):
         parser.error("--from-runs takes the ranks, decide and wall rows from its CSV: drop --ranks, --decide, --walls")
+    check_output_path(args.output_dir / "tradeoff.csv")
     speed = None
     try:
         if args.from_runs is not None:
@@ -540,7 +543,7 @@ def main(argv=None) -> int:
             kernels = kernel_rows(args.tradeoff, reference)
             windows = window_rows(args.decide) if args.decide else []
             walls = wall_rows(args.walls) if args.walls else []
-    except (OSError, KeyError, ValueError, StopIteration) as exc:
+    except (OSError, KeyError, ValueError, StopIteration, DrumflowError) as exc:
         print(f"error: {args.tradeoff}: not a finished tradeoff campaign ({exc})", file=sys.stderr)
         return 2
     if speed is not None:
@@ -576,4 +579,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

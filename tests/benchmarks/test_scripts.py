@@ -339,3 +339,89 @@ def test_until_error_names_the_case_the_second_campaign_lacks(tmp_path):
     assert done.returncode == 2 and not (tmp_path / "out").exists()
     assert done.stderr.strip().splitlines() == [
         f"error: until_error.py: not two finished campaigns: {until}: no case h20 (the cases of {given})"]
+
+
+def test_paper_case_summarises_the_one_case_of_a_folder_against_the_goal(tmp_path):
+    import json
+
+    _case_files(tmp_path / "run", "paperuntil_h75_omega0.004", cpu_s=1800.0, gamma0=0.65, theta_deg=37.6)
+    out = tmp_path / "out" / "paper_case.json"
+    done = _run("benchmarks/paper_case.py", str(tmp_path / "run"), "benchmarks/paper_until_error.yaml", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(out.read_text())
+    assert summary["case"] == "paperuntil_h75_omega0.004" and summary["config"] == "benchmarks/paper_until_error.yaml"
+    assert (summary["core_hours"], summary["within_goal"], summary["gamma0"]) == (0.5, True, 0.65)
+    assert summary["particle_steps"] == GRAINS * STEPS["total"] and summary["snakemake_benchmark_cpu_time"] == 1620.0
+    # the smoke drum as run, and with config/paper.yaml's phases and time step: both estimated, the paper's dearer
+    assert 0 < summary["estimate_core_hours_most"] < summary["as_given_estimate_core_hours"]
+    assert done.stdout.startswith("paperuntil_h75_omega0.004: 0.500 core-hours (goal 1.5)")
+
+
+def test_paper_case_refuses_a_folder_without_exactly_one_run(tmp_path):
+    out = tmp_path / "paper_case.json"
+    done = _run("benchmarks/paper_case.py", str(tmp_path), "x.yaml", "-o", str(out))
+    assert done.returncode != 0 and not out.exists()
+    assert done.stderr.strip().splitlines() == [
+        f"paper_case.py: {tmp_path}: expected one finished run_liggghts case, found 0"]
+
+
+def test_shared_fills_counts_a_shared_fill_once_and_pairs_the_cases_of_the_two_campaigns(tmp_path):
+    import hashlib
+    import json
+
+    on, off = tmp_path / "share-on", tmp_path / "share-off"
+    fill = on / "results" / "fill_drum" / "fill_h20"
+    fill.mkdir(parents=True)
+    (fill / "fill.json").write_text(json.dumps({
+        "fill_key": "abc", "step": STEPS["fill"], "particle_count": GRAINS, "cpu_time_s": 30.0, "wall_time_s": 35.0,
+        "nprocs": 1, "fill_fraction_settled": 0.5}))
+    cases = ("demo_h20_omega0.02", "demo_h20_omega0.03", "demo_size_h30")
+    for case, cpu in zip(cases, (60.0, 60.0, 100.0), strict=True):
+        _case_files(on, case, cpu_s=cpu, gamma0=0.62)
+        _case_files(off, case, cpu_s=100.0, gamma0=0.60)
+    for case in cases[:2]:
+        rundir = on / "results" / "run_liggghts" / case
+        (rundir / "log.liggghts.1").write_text("the fill's log\n")
+        digest = hashlib.sha256(b"the fill's log\n").hexdigest()
+        (rundir / "fill_source.json").write_text(json.dumps({
+            "fill_dir": "../../fill_drum/fill_h20", "log": "log.liggghts.1", "log_sha256": digest}))
+    _judged_campaign(on, "demo", cases, {"creep_exponential": "holds", "layer_linear": "fails"})
+    _judged_campaign(off, "demo", cases, {"creep_exponential": "holds", "layer_linear": "inconclusive"})
+    out = tmp_path / "shared_fills.json"
+    done = _run("benchmarks/shared_fills.py", str(on), str(off), "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    result = json.loads(out.read_text())
+    c = result["comparison"]
+    assert (c["liggghts_cpu_time_s_shared"], c["liggghts_cpu_time_s_unshared"], c["cpu_saved_s"]) == (250.0, 300.0, 50.0)
+    assert c["fills_saved"] == 1 and c["verdicts_differ"] == ["layer_linear"]
+    assert c["particle_steps_shared"] == GRAINS * (2 * (STEPS["total"] - STEPS["fill"]) + STEPS["total"] + STEPS["fill"])
+    [group] = c["groups"]
+    assert group["cases"] == list(cases[:2]) and (group["cpu_time_s_shared"], group["cpu_time_s_unshared"]) == (150, 200)
+    assert [r["branched_from"] for r in c["cases"]] == ["fill_h20", "fill_h20", None]
+    assert all(abs(r["gamma0_pull"] - 0.02 / (0.02 * 2**0.5)) < 1e-9 for r in c["cases"])
+    assert "ratio 0.833, 50 s saved" in done.stderr
+
+
+def test_tradeoff_adds_a_campaign_to_the_committed_runs_scaled_by_its_repeated_reference_seed(tmp_path):
+    import json
+
+    added = tmp_path / "tradeoff-timestep"
+    # The committed reference seed 1 cost 74.603 s (tradeoff_runs.csv): run twice as dear, the machine is twice as slow.
+    _case_files(added, "tradeoff_reference_seed1", seed=1, cpu_s=2 * 74.603 - 2.0)
+    for seed in (1, 2):
+        _case_files(added, f"tradeoff_timestep_timestep_fraction0.1_seed{seed}", seed=seed, cpu_s=98.0,
+                    gamma0=0.55 + 0.01 * seed, scene_set={"numerics.timestep_fraction": 0.1})
+    out = tmp_path / "out"
+    done = _run("benchmarks/tradeoff.py", str(added), "--from-runs", "benchmarks/results/tradeoff_runs.csv",
+                "--output-dir", str(out))
+    assert done.returncode == 0, done.stderr
+    assert "added runs: CPU divided by 2.000" in done.stderr
+    table = _csv_rows(out / "tradeoff.csv")
+    [row] = [r for r in table if (r["knob"], r["value"]) == ("timestep_fraction", "0.1")]
+    assert (row["n_seeds"], float(row["cpu_s"]), float(row["gamma0"])) == ("2", 50.0, 0.565)
+    assert table[0]["knob"] == "reference" and table[-1]["basis"] == "extrapolated"  # real steel's cost
+    runs = _csv_rows(out / "tradeoff_runs.csv")
+    assert sum(r["case"].startswith("tradeoff_timestep_timestep_fraction0.1_") for r in runs) == 2
+    assert len(runs) == len(_csv_rows(ROOT / "benchmarks" / "results" / "tradeoff_runs.csv")) + 2
+    assert set(json.loads((out / "tradeoff_laws.json").read_text())) >= {"gamma0", "gamma0_claimed", "noise_floor"}
+    assert (out / "tradeoff.png").stat().st_size > 0 and (out / "tradeoff_shifts.png").stat().st_size > 0
