@@ -425,3 +425,24 @@ def test_tradeoff_adds_a_campaign_to_the_committed_runs_scaled_by_its_repeated_r
     assert len(runs) == len(_csv_rows(ROOT / "benchmarks" / "results" / "tradeoff_runs.csv")) + 2
     assert set(json.loads((out / "tradeoff_laws.json").read_text())) >= {"gamma0", "gamma0_claimed", "noise_floor"}
     assert (out / "tradeoff.png").stat().st_size > 0 and (out / "tradeoff_shifts.png").stat().st_size > 0
+
+
+def test_rivals_ranks_the_committed_stress_profiles_as_committed(tmp_path):
+    committed = ROOT / "benchmarks" / "results" / "rivals"
+    done = _run("benchmarks/rivals.py", str(committed / "campaign.csv"), "-o", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    rows, expected = _csv_rows(tmp_path / "comparison.csv"), _csv_rows(committed / "comparison.csv")
+    assert list(rows[0]) == ["case", "model", "n_params", "chi2_red", "aic", "bic", "creep_residual"]
+    assert [(r["case"], r["model"]) for r in rows] == [(r["case"], r["model"]) for r in expected]
+    for row, want in zip(rows, expected, strict=True):
+        for key in ("chi2_red", "aic", "bic", "creep_residual"):
+            assert abs(float(row[key]) - float(want[key])) <= 1e-4 * abs(float(want[key])), (row, want)
+    for name in ("rivals_profiles.png", "mu_of_I.png", "wall_share.png", "comparison.html", "taberlet.csv"):
+        assert (tmp_path / name).stat().st_size > 0, name
+    assert len(done.stdout.splitlines()) == len(rows)
+
+
+def test_rivals_names_a_missing_case_table_in_one_line(tmp_path):
+    done = _run("benchmarks/rivals.py", str(tmp_path / "campaign.csv"), "-o", str(tmp_path / "out"))
+    assert done.returncode == 2 and not (tmp_path / "out").exists()
+    assert done.stderr.strip().splitlines() == [f"error: {tmp_path / 'campaign.csv'}: no such case table"]
