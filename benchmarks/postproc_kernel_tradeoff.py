@@ -18,11 +18,13 @@ each (kernel, w, a):
   3 x the noise floor, above the floor's depth), and the decades it spans;
 * ``velocity_rel_surface``: velocity_rel in the row just below the surface.
 
-Results: ``benchmarks/results/postproc_kernel_tradeoff.csv``.
+Results: ``benchmarks/results/postproc_kernel_tradeoff.csv`` (``-o`` to change
+it). ``--run`` measures another run folder with binary dumps; a small one
+takes seconds.
 
 Usage::
 
-    python benchmarks/postproc_kernel_tradeoff.py
+    python benchmarks/postproc_kernel_tradeoff.py [--run RUNDIR] [-o CSV]
 """
 
 from __future__ import annotations
@@ -33,12 +35,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import atomic_open, check_output_path
 from postproc.dumps import expand_dump_paths, read_dumps
 from postproc.geometry import DrumGeometry
 from postproc.profiles import ProfileSettings, coarse_grain
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / "runs" / "postproc_ave_spatial" / "case"
+OUTPUT = ROOT / "benchmarks" / "results" / "postproc_kernel_tradeoff.csv"
 CASES = [
     ("heaviside", 0.25, 3.0),
     ("heaviside", 0.5, 3.0),
@@ -93,24 +98,31 @@ def measure(profile) -> dict:
     }
 
 
-def main() -> int:
-    if not (RUN / "scene.json").exists():
-        print(f"no run at {RUN}: run benchmarks/validate_ave_spatial.py first", file=sys.stderr)
+def main(argv=None) -> int:
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, default=RUN, help="a run folder with binary dumps/ and scene.json"
+                        " (default: benchmarks/validate_ave_spatial.py's)")
+    parser.add_argument("-o", "--output", type=Path, default=OUTPUT, help="the table (default %(default)s)")
+    args = parser.parse_args(argv)
+    if not (args.run / "scene.json").exists():
+        print(f"no run at {args.run}: run benchmarks/validate_ave_spatial.py first", file=sys.stderr)
         return 2
-    geometry = DrumGeometry.from_scene(RUN)
-    frames = list(read_dumps(expand_dump_paths([RUN / "dumps"], prefer="binary"), reader="binary", columns=geometry.dump_columns))
+    check_output_path(args.output)
+    geometry = DrumGeometry.from_scene(args.run)
+    frames = list(read_dumps(expand_dump_paths([args.run / "dumps"], prefer="binary"), reader="binary",
+                             columns=geometry.dump_columns))
     rows = []
     for kernel, width, half_width in CASES:
         settings = ProfileSettings(kernel=kernel, kernel_width=width, strip_half_width=half_width, spacing=0.25)
         profile = coarse_grain(frames, geometry, settings)
         rows.append({"kernel": kernel, "kernel_width": width, "strip_half_width": half_width, **measure(profile)})
     table = pd.DataFrame(rows)
-    out = ROOT / "benchmarks" / "results" / "postproc_kernel_tradeoff.csv"
-    table.to_csv(out, index=False, float_format="%.4g")
+    with atomic_open(args.output) as handle:
+        table.to_csv(handle, index=False, float_format="%.4g")
     with pd.option_context("display.width", 200, "display.max_columns", 20):
         print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

@@ -12,17 +12,18 @@ text dumps, ``binary`` on the binary ones):
 
 and the analysis alone on frames already in memory. Each is the best of
 ``--repeat`` runs (the machine is shared). Results go to
-``benchmarks/results/postproc_throughput.csv`` and ``.json``.
+``benchmarks/results/postproc_throughput.csv`` and ``.json``
+(``--output-dir`` to change it). ``--run`` times another run folder with
+both kinds of dumps: a small one with ``--repeat 1`` takes seconds.
 
 Usage::
 
     python benchmarks/validate_ave_spatial.py   # once, makes the run (about 2 min)
-    python benchmarks/postproc_throughput.py [--repeat 3]
+    python benchmarks/postproc_throughput.py [--repeat 3] [--run RUNDIR] [--output-dir DIR]
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 import time
@@ -30,6 +31,8 @@ from pathlib import Path
 
 import pandas as pd
 
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import check_output_path
 from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps
 from postproc.geometry import DrumGeometry
 from postproc.profiles import ProfileSettings, coarse_grain
@@ -50,13 +53,18 @@ def best_of(repeat: int, func):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--run", type=Path, default=RUN, help="a run folder with dumps/ (text and .bin) and scene.json")
     parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--output-dir", type=Path, default=RESULTS,
+                        help="for postproc_throughput.csv and .json (default benchmarks/results)")
     args = parser.parse_args(argv)
+    if args.repeat < 1:
+        parser.error(f"--repeat {args.repeat}: allowed: an integer >= 1")
     if not (args.run / "scene.json").exists():
         print(f"no run at {args.run}: run benchmarks/validate_ave_spatial.py first", file=sys.stderr)
         return 2
+    check_output_path(args.output_dir / "postproc_throughput.csv")
     geometry = DrumGeometry.from_scene(args.run)
     wall_file = args.run / "wall_time_s.txt"
     dem_wall = float(wall_file.read_text()) if wall_file.exists() else None
@@ -88,9 +96,9 @@ def main(argv=None) -> int:
             }
         )
     table = pd.DataFrame(rows)
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    table.to_csv(RESULTS / "postproc_throughput.csv", index=False, float_format="%.4g")
-    (RESULTS / "postproc_throughput.json").write_text(
+    args.output_dir.mkdir(parents=True, exist_ok=True)
+    table.to_csv(args.output_dir / "postproc_throughput.csv", index=False, float_format="%.4g")
+    (args.output_dir / "postproc_throughput.json").write_text(
         json.dumps({"command": "python benchmarks/postproc_throughput.py", "run": str(args.run), "rows": rows}, indent=2) + "\n"
     )
     with pd.option_context("display.width", 200, "display.max_columns", 20):
@@ -99,4 +107,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -446,3 +448,40 @@ def test_rivals_names_a_missing_case_table_in_one_line(tmp_path):
     done = _run("benchmarks/rivals.py", str(tmp_path / "campaign.csv"), "-o", str(tmp_path / "out"))
     assert done.returncode == 2 and not (tmp_path / "out").exists()
     assert done.stderr.strip().splitlines() == [f"error: {tmp_path / 'campaign.csv'}: no such case table"]
+
+
+@pytest.fixture(scope="module")
+def synthetic_run(tmp_path_factory):
+    """A run folder of the synthetic drum (postproc.synthetic, theta = 40 deg): 40 frames, as text and binary dumps."""
+    from postproc.synthetic import SyntheticDrum
+
+    rundir = tmp_path_factory.mktemp("synthetic") / "case"
+    drum = SyntheticDrum(drum_radius=10.0)
+    drum.write_dumps(rundir, n_frames=40, seed=1, kind="text")
+    drum.write_dumps(rundir, n_frames=40, seed=1, kind="binary")
+    return rundir
+
+
+def test_postproc_kernel_tradeoff_measures_every_kernel_on_a_synthetic_run(synthetic_run, tmp_path):
+    out = tmp_path / "kernels.csv"
+    done = _run("benchmarks/postproc_kernel_tradeoff.py", "--run", str(synthetic_run), "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    rows = _csv_rows(out)
+    assert [(r["kernel"], float(r["kernel_width"]), float(r["strip_half_width"])) for r in rows][:3] == [
+        ("heaviside", 0.25, 3.0), ("heaviside", 0.5, 3.0), ("heaviside", 1.0, 3.0)]
+    assert len(rows) == 9 and all(abs(float(r["theta_deg"]) - 40.0) < 1.0 for r in rows)
+    layering = [float(r["nu_oscillation"]) for r in rows[:3]]
+    assert layering == sorted(layering, reverse=True)  # a wider kernel smooths nu(z) more
+
+
+def test_postproc_throughput_times_the_three_readers_on_a_synthetic_run(synthetic_run, tmp_path):
+    import json
+
+    done = _run("benchmarks/postproc_throughput.py", "--run", str(synthetic_run), "--repeat", "1",
+                "--output-dir", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    rows = _csv_rows(tmp_path / "postproc_throughput.csv")
+    assert [(r["reader"], r["dumps"]) for r in rows] == [("binary", "binary"), ("pandas", "text"),
+                                                          ("mdanalysis", "text")]
+    assert all(r["frames"] == "40" and float(r["read_atom_frames_per_s"]) > 0 for r in rows)
+    assert len(json.loads((tmp_path / "postproc_throughput.json").read_text())["rows"]) == 3
