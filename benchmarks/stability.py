@@ -9,6 +9,12 @@ check then only warns). Two commands::
     .venv/bin/python benchmarks/stability.py run [--groups timestep,omega,...] [--workdir DIR]
     .venv/bin/python benchmarks/stability.py table [--workdir DIR] [-o benchmarks/results/stability.csv]
 
+Its cheapest run is two cases at big time steps, one that finishes in a
+second of CPU and one that loses grains at once::
+
+    .venv/bin/python benchmarks/stability.py run --groups timestep --only E5e+06_dt0.7 E5e+06_dt2 --workdir DIR
+    .venv/bin/python benchmarks/stability.py table --workdir DIR -o DIR/stability.csv --figure DIR/stability.png
+
 ``run`` renders and runs every case of the groups asked for, one LIGGGHTS
 process at a time, skipping a case whose folder already holds its
 ``record.json`` (so a killed sweep resumes). Each case keeps
@@ -43,7 +49,6 @@ Groups (the numerical controls are the smoke scene's unless a group says):
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
@@ -64,8 +69,9 @@ from dem_cases.regimes import predict_regime
 from dem_cases.runner import merged_rows, previous_logs, run_case
 from dem_cases.schedule import SETTLE_TIME, plan_fill
 from dem_cases.spec import Duration, Scene, builtin_scene, load_scene, parse_scene
+from drumflow_base.cli import ArgumentParser, run_cli
 from drumflow_base.errors import DrumflowError
-from drumflow_base.io import atomic_open, write_json
+from drumflow_base.io import atomic_open, check_output_path, write_json
 from drumflow_base.run_record import children_cpu_s, read_diagnostics, read_scene
 
 HERE = Path(__file__).resolve().parent
@@ -473,7 +479,8 @@ def write_figure(workdir: Path, table: Path, output: Path) -> None:
         ax_theta.plot(t[keep], theta[keep], lw=0.8, label=label)
     ax_theta.set(xlabel="time since the drum started (sqrt(d/g))", ylabel="theta from the centroid (deg)",
                  title="the sawtooth of avalanches, and rolling", xlim=(0, 1200), ylim=(20, 50))
-    ax_theta.legend(fontsize=8)
+    if ax_theta.lines:
+        ax_theta.legend(fontsize=8)
 
     omega = rows[(rows.group == "omega") & (rows.status == "finished") & (rows.froude > 0)].sort_values("froude")
     ax_froude.semilogx(omega.froude, omega.rigid_rise_fraction, "o-", label="time theta rises with the drum")
@@ -512,7 +519,7 @@ def write_figure(workdir: Path, table: Path, output: Path) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="run the cases of some groups (resumable)")
     run.add_argument("--groups", default=",".join(GROUPS), help=f"comma-separated, of {', '.join(GROUPS)}")
@@ -534,6 +541,9 @@ def main(argv=None) -> int:
             parser.error(f"unknown group(s) {', '.join(unknown)}; known: {', '.join(GROUPS)}")
         cases = all_cases(groups)
         if args.only:
+            unknown = sorted(set(args.only) - {c.name for c in cases})
+            if unknown:
+                parser.error(f"--only: no case {', '.join(unknown)} in the groups {', '.join(groups)}")
             cases = [c for c in cases if c.name in set(args.only)]
         total = 0.0
         for case in cases:
@@ -541,6 +551,10 @@ def main(argv=None) -> int:
             total += record.get("cpu_s", 0.0)
         log(f"{len(cases)} cases, {total:.0f} core-s in their records")
     else:
+        if not any(args.workdir.glob("*/*/record.json")):
+            parser.error(f"--workdir {args.workdir}: no case folder with a record.json (run some cases first)")
+        check_output_path(args.output)
+        check_output_path(args.figure)
         rows = write_table(args.workdir, args.output)
         write_figure(args.workdir, args.output, args.figure)
         log(f"wrote {len(rows)} rows to {args.output} and the figure {args.figure}")
@@ -548,4 +562,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

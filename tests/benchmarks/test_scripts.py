@@ -485,3 +485,29 @@ def test_postproc_throughput_times_the_three_readers_on_a_synthetic_run(syntheti
                                                           ("mdanalysis", "text")]
     assert all(r["frames"] == "40" and float(r["read_atom_frames_per_s"]) > 0 for r in rows)
     assert len(json.loads((tmp_path / "postproc_throughput.json").read_text())["rows"]) == 3
+
+
+@pytest.mark.dem
+def test_stability_runs_a_finishing_and_a_failing_time_step_then_tabulates_them(tmp_path):
+    workdir = tmp_path / "stability"
+    done = _run("benchmarks/stability.py", "run", "--groups", "timestep", "--only", "E5e+06_dt0.7", "E5e+06_dt2",
+                "--workdir", str(workdir))
+    assert done.returncode == 0, done.stderr
+    assert "2 cases," in done.stderr.splitlines()[-1]
+    assert not any(workdir.rglob("dumps"))  # measured, then deleted
+    table = _run("benchmarks/stability.py", "table", "--workdir", str(workdir), "-o", str(tmp_path / "s.csv"),
+                 "--figure", str(tmp_path / "s.png"))
+    assert table.returncode == 0, table.stderr
+    finished, failed = _csv_rows(tmp_path / "s.csv")
+    assert (finished["case"], finished["status"], finished["measured_regime"] != "") == ("E5e+06_dt0.7", "finished", True)
+    assert finished["surface_central_rms"] != "" and finished["inside_schema"] == "False"
+    assert (failed["case"], failed["status"], failed["failed_phase"]) == ("E5e+06_dt2", "failed", "fill")
+    assert "Lost atoms" in failed["failure"] and (tmp_path / "s.png").stat().st_size > 0
+
+
+def test_stability_names_a_case_that_is_not_in_its_groups(tmp_path):
+    done = _run("benchmarks/stability.py", "run", "--groups", "timestep", "--only", "E5e+06_dt9",
+                "--workdir", str(tmp_path / "stability"))
+    assert done.returncode == 2 and not (tmp_path / "stability").exists()
+    assert done.stderr.strip().splitlines() == [
+        "error: stability.py: --only: no case E5e+06_dt9 in the groups timestep (see --help)"]
