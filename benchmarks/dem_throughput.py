@@ -11,11 +11,11 @@ Usage::
 
     .venv/bin/python benchmarks/dem_throughput.py [--scene dem_cases/scenes/default.yaml | --from-run RUNDIR]
         [--steps 20000] [--repeats 3] [--only-deck] [-o benchmarks/results/dem_throughput.csv]
+    .venv/bin/python benchmarks/dem_throughput.py --smoke [-o CSV]   # the whole path in seconds
 
 The machine is shared and noisy: compare medians and ratios, not single runs.
 """
 
-import argparse
 import csv
 import re
 import shutil
@@ -26,13 +26,23 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
+import yaml
+
 from dem_cases.deck import render_deck
 from dem_cases.logs import TIMING_PARTS, Loop, parse_log
 from dem_cases.physics import NEIGHBOR_SKIN
 from dem_cases.runner import liggghts_command, read_run_folder, restart_files
-from dem_cases.spec import load_scene
+from dem_cases.spec import builtin_scene, load_scene
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import check_output_path
 
 HERE = Path(__file__).resolve().parent
+
+SMOKE_TIMESTEP = 0.18
+"""--smoke's time step (of the Rayleigh time): a third of the smoke scene's steps, inside the schema's caps."""
+SMOKE_STEPS = 400
+SMOKE_VARIANT = "skin 0.5 d, sort every 100 steps"
+"""--smoke's one variant besides the deck: it changes both the neighbour line and the atom sorting."""
 
 
 
@@ -73,6 +83,14 @@ VARIANTS = [
     Variant("with dumps and restarts", dumps=True),
 ]
 """Every variant; ``--variants`` picks some by label (``deck`` is always timed)."""
+
+
+def smoke_scene(path: Path) -> Path:
+    """The smoke scene at :data:`SMOKE_TIMESTEP` of the Rayleigh time, written to `path`."""
+    data = load_scene(builtin_scene("smoke")).to_dict()
+    data["numerics"]["timestep_fraction"] = SMOKE_TIMESTEP
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
 
 
 def fill_once(scene_path: Path, workdir: Path) -> tuple[Path, dict]:
@@ -133,7 +151,13 @@ def time_variant(workdir: Path, derived: dict, variant: Variant, steps: int) -> 
 
 
 def pick_variants(labels: str | None, only_deck: bool) -> list[Variant]:
-    """The variants to time: the deck's own (``only_deck``), those named in `labels`, or all."""
+    """The variants to time: the deck's own (``only_deck``), those named in `labels`, or all.
+
+    Raises
+    ------
+    ValueError
+        Naming the labels that are no variant's.
+    """
     if only_deck:
         return [v for v in VARIANTS if v.label == "deck"]
     if labels is None:
@@ -142,12 +166,12 @@ def pick_variants(labels: str | None, only_deck: bool) -> list[Variant]:
     unknown = sorted(set(wanted) - {v.label for v in VARIANTS})
     if unknown:
         known = ", ".join(sorted({v.label for v in VARIANTS}))
-        raise SystemExit(f"dem_throughput.py: --variants: unknown {', '.join(unknown)} (known: {known})")
+        raise ValueError(f"unknown {', '.join(unknown)} (known: {known})")
     return [v for v in VARIANTS if v.label == "deck" and v.nprocs == 1 or v.label in wanted]
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser = ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scene", type=Path, default=HERE.parent / "dem_cases/scenes/default.yaml")
     parser.add_argument("--from-run", type=Path, metavar="RUNDIR",
                         help="time this finished run folder's deck from its newest restart (no fill)")
@@ -157,11 +181,31 @@ def main(argv=None) -> int:
                         help="time only the deck's own settings on 1 and 2 processes (for big drums)")
     parser.add_argument("--variants", metavar="LABELS",
                         help="labels of the variants to time, separated by ';' (the deck on one rank always)")
-    parser.add_argument("-o", "--output", type=Path, default=HERE / "results/dem_throughput.csv")
+    parser.add_argument("--smoke", action="store_true",
+                        help=f"the whole path in seconds: the smoke drum at {SMOKE_TIMESTEP} of the Rayleigh time,"
+                             f" {SMOKE_STEPS} steps, once, the deck and {SMOKE_VARIANT!r} on one rank; writes only"
+                             " the -o given")
+    parser.add_argument("-o", "--output", type=Path, help="the timings (default benchmarks/results/dem_throughput.csv;"
+                                                          " with --smoke, none)")
     args = parser.parse_args(argv)
-    variants = pick_variants(args.variants, args.only_deck)
+    if args.smoke and (args.from_run is not None or args.variants is not None or args.only_deck):
+        parser.error("--smoke times the smoke drum's deck and one variant: drop --from-run, --variants, --only-deck")
+    if args.smoke:
+        args.steps, args.repeats, args.variants = SMOKE_STEPS, 1, SMOKE_VARIANT
+    if args.steps < 4 or args.repeats < 1:
+        parser.error(f"--steps {args.steps}, --repeats {args.repeats}: allowed: at least 4 steps and 1 repeat")
+    if args.output is None and not args.smoke:
+        args.output = HERE / "results/dem_throughput.csv"
+    if args.output is not None:
+        check_output_path(args.output)
+    try:
+        variants = pick_variants(args.variants, args.only_deck)
+    except ValueError as exc:
+        parser.error(f"--variants: {exc}")
 
     with tempfile.TemporaryDirectory(prefix="drumflow-bench-") as tmp:
+        if args.smoke:
+            args.scene = smoke_scene(Path(tmp) / "smoke.yaml")
         if args.from_run is not None:
             workdir, derived = from_run(args.from_run, Path(tmp))
         else:
@@ -188,27 +232,28 @@ def main(argv=None) -> int:
                       f"  builds every {loop.steps / max(loop.neighbor_builds or 0, 1):5.1f} steps  {shares}",
                       file=sys.stderr)
 
-    args.output.parent.mkdir(parents=True, exist_ok=True)
-    with open(args.output, "w", newline="") as handle:
-        writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
+    if args.output is not None:
+        args.output.parent.mkdir(parents=True, exist_ok=True)
+        with open(args.output, "w", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
 
     def median(label, nprocs):
         return statistics.median(r["particle_steps_per_second"] for r in rows
                                  if r["variant"] == label and r["nprocs"] == nprocs)
 
     base = median("deck", 1)
-    source = args.from_run if args.from_run is not None else args.scene.name
+    source = args.from_run if args.from_run is not None else "the smoke drum" if args.smoke else args.scene.name
     print(f"\n{source}: {derived['particle_count']} grains, {args.steps} rotating steps,"
           f" {args.repeats} repeats; medians")
     print(f"{'variant':24s} {'np':>3s} {'M p-steps/s':>12s} {'vs deck np=1':>13s}")
     for variant in variants:
         value = median(variant.label, variant.nprocs)
         print(f"{variant.label:24s} {variant.nprocs:3d} {value / 1e6:12.2f} {value / base:13.2f}")
-    print(f"\nwritten {args.output}")
+    print(f"\nwritten {args.output}" if args.output is not None else "\nnothing written (--smoke without -o)")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(run_cli(main))

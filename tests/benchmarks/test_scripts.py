@@ -37,8 +37,20 @@ def test_paper_domain_collect_refuses_a_folder_without_results(tmp_path):
 
 def test_dem_throughput_names_an_unknown_variant():
     done = _run("benchmarks/dem_throughput.py", "--variants", "skin 9 d")
-    assert done.returncode != 0
-    assert "unknown skin 9 d" in done.stderr
+    assert done.returncode == 2 and len(done.stderr.splitlines()) == 1
+    assert done.stderr.startswith("error: dem_throughput.py: --variants: unknown skin 9 d (known: ")
+
+
+@pytest.mark.dem
+def test_dem_throughput_smoke_fills_the_smoke_drum_and_times_the_deck_and_one_variant(tmp_path):
+    out = tmp_path / "throughput.csv"
+    done = _run("benchmarks/dem_throughput.py", "--smoke", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    rows = _csv_rows(out)
+    assert [(r["variant"], r["nprocs"]) for r in rows] == [("deck", "1"), ("skin 0.5 d, sort every 100 steps", "1")]
+    assert rows[1]["skin_d"] == "0.5"
+    assert all((r["atoms"], r["steps"]) == ("346", "400") and int(r["particle_steps_per_second"]) > 0 for r in rows)
+    assert "the smoke drum: 346 grains, 400 rotating steps, 1 repeats; medians" in done.stdout
 
 
 def test_verdict_rates_smoke_judges_one_campaign_of_each_truth_and_writes_nothing(tmp_path):
