@@ -11,15 +11,16 @@ and its two planes replaced by static triangle meshes of the same planes
 coarse-grained and fitted as the workflow does. ``benchmarks/tradeoff.py
 --walls DIR`` sets these runs against the smooth group's.
 
-Usage (about 8 CPU-minutes, one run at a time)::
+Usage (about 8 CPU-minutes, one run at a time; ``--smoke`` runs one seed of
+the smoke drum with short phases instead, in seconds)::
 
     .venv/bin/python benchmarks/wall_geometry.py -o /work/wall-geometry-run
 """
 
 from __future__ import annotations
 
-import argparse
 import json
+import sys
 import shutil
 import tempfile
 from pathlib import Path
@@ -27,6 +28,7 @@ from pathlib import Path
 from dem_cases.deck import render_deck
 from dem_cases.runner import run_case
 from dem_cases.spec import builtin_scene, load_scene, parse_scene
+from drumflow_base.cli import ArgumentParser, run_cli
 from drumflow_base.io import write_json
 from model import fit_profile_file
 from postproc.geometry import DrumGeometry
@@ -35,10 +37,20 @@ from tradeoff import BASE_SETTINGS, FIT_SETTINGS  # benchmarks/tradeoff.py, besi
 
 SEEDS = (1, 2, 3, 4, 5)
 
+SMOKE = {"numerics": {"timestep_fraction": 0.18, "dump_interval": {"seconds": 0.02}},
+         "phases": {"transient": {"seconds": 0.2}, "average": {"seconds": 0.4}}}
+"""--smoke's changes to the smoke drum (H = 10 d): a third of its steps, short phases, 20 frames averaged."""
 
-def smooth_scene(seed: int, end_walls: str = "frictionless"):
-    """The tradeoff campaign's smooth case (or, for its meshes, the rotating one) with `seed`."""
-    data = load_scene(builtin_scene("default")).to_dict()
+
+def smooth_scene(seed: int, end_walls: str = "frictionless", smoke: bool = False):
+    """The tradeoff campaign's smooth case (or, for its meshes, the rotating one) with `seed`.
+
+    With `smoke`, the same on the smoke drum with :data:`SMOKE`'s short phases: the whole path in seconds.
+    """
+    data = load_scene(builtin_scene("smoke" if smoke else "default")).to_dict()
+    if smoke:
+        for block, changes in SMOKE.items():
+            data[block].update(changes)
     data["drum"]["omega"] = 0.02
     data["drum"]["end_walls"] = end_walls
     if end_walls == "rotating":
@@ -49,10 +61,10 @@ def smooth_scene(seed: int, end_walls: str = "frictionless"):
     return parse_scene(data, source=f"smooth seed {seed}")
 
 
-def mesh_walls(rundir: Path, seed: int) -> None:
+def mesh_walls(rundir: Path, seed: int, smoke: bool = False) -> None:
     """Replace the rendered deck's primitive end planes by static meshes of the same planes."""
     with tempfile.TemporaryDirectory() as folder:
-        render_deck(smooth_scene(seed, "rotating"), Path(folder) / "rotating")
+        render_deck(smooth_scene(seed, "rotating", smoke), Path(folder) / "rotating")
         shutil.copytree(Path(folder) / "rotating" / "meshes", rundir / "meshes")
     physics = rundir / "physics.lmp"
     lines = physics.read_text().splitlines()
@@ -70,10 +82,15 @@ def mesh_walls(rundir: Path, seed: int) -> None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("-o", "--output", type=Path, required=True, help="folder for the run folders")
+    parser.add_argument("--smoke", action="store_true",
+                        help="one seed of the smoke drum with short phases (seconds), for the whole path")
     args = parser.parse_args(argv)
-    for seed in SEEDS:
+    if args.output.exists() and not args.output.is_dir():
+        parser.error(f"-o {args.output}: not a folder")
+    seeds = SEEDS[:1] if args.smoke else SEEDS
+    for seed in seeds:
         case = f"wall_mesh_seed{seed}"
         rundir = args.output / "results" / "run_liggghts" / case
         fit_path = rundir / "fit.json"
@@ -82,8 +99,8 @@ def main(argv=None) -> int:
         scene_dir = args.output / "results" / "render_deck" / case
         if not (rundir / "diagnostics.json").exists():
             shutil.rmtree(rundir, ignore_errors=True)
-            render_deck(smooth_scene(seed), rundir, dump_format="binary")
-            mesh_walls(rundir, seed)
+            render_deck(smooth_scene(seed, smoke=args.smoke), rundir, dump_format="binary")
+            mesh_walls(rundir, seed, args.smoke)
             run_case(rundir, nprocs=1)
         scene_dir.mkdir(parents=True, exist_ok=True)
         shutil.copy(rundir / "scene.json", scene_dir / "scene.json")
@@ -92,10 +109,11 @@ def main(argv=None) -> int:
         profile.write(rundir / "profiles.csv")
         record = fit_profile_file(rundir / "profiles.csv", omega=0.02, **FIT_SETTINGS)
         write_json(fit_path, record)
-        print(f"{case}: gamma0 {record['fit']['gamma0']:.4f}, theta {record['theta_deg']:.2f} deg", flush=True)
-    print(json.dumps({"runs": len(SEEDS), "folder": str(args.output)}))
+        fitted = f"gamma0 {record['fit']['gamma0']:.4f}" if record.get("fit") else f"not fitted ({record['status']})"
+        print(f"{case}: {fitted}, theta {record['theta_deg']:.2f} deg", flush=True)
+    print(json.dumps({"runs": len(seeds), "folder": str(args.output)}))
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

@@ -523,3 +523,20 @@ def test_stability_names_a_case_that_is_not_in_its_groups(tmp_path):
     assert done.returncode == 2 and not (tmp_path / "stability").exists()
     assert done.stderr.strip().splitlines() == [
         "error: stability.py: --only: no case E5e+06_dt9 in the groups timestep (see --help)"]
+
+
+@pytest.mark.dem
+def test_wall_geometry_smoke_runs_the_smooth_smoke_drum_between_mesh_end_walls_and_fits_it(tmp_path):
+    import json
+
+    done = _run("benchmarks/wall_geometry.py", "--smoke", "-o", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    assert json.loads(done.stdout.splitlines()[-1]) == {"runs": 1, "folder": str(tmp_path)}
+    rundir = tmp_path / "results" / "run_liggghts" / "wall_mesh_seed1"
+    physics = (rundir / "physics.lmp").read_text()
+    assert "mesh n_meshes 2 meshes end_lo end_hi" in physics and " primitive type 3 zplane" not in physics
+    assert (rundir / "meshes" / "end_lo.stl").is_file()
+    assert (tmp_path / "results" / "render_deck" / "wall_mesh_seed1" / "scene.json").is_file()
+    fit = json.loads((rundir / "fit.json").read_text())
+    # 0.4 s of averaging resolves too little of the smoke drum's creep to fit it: the record says so
+    assert fit["status"] in ("fitted", "failed") and 20.0 < fit["theta_deg"] < 50.0 and fit["omega"] == 0.02
