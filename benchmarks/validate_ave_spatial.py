@@ -32,21 +32,24 @@ Usage::
 
     python benchmarks/validate_ave_spatial.py            # run (about 2 min) if needed, then compare
     python benchmarks/validate_ave_spatial.py --rerun    # run LIGGGHTS again
+    python benchmarks/validate_ave_spatial.py --smoke [--workdir DIR] [--output-dir DIR]   # seconds
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import check_output_path
 from drumflow_base.run_record import read_scene
 from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps
 from postproc.geometry import DrumGeometry, FreeSurface
@@ -87,11 +90,41 @@ seed: 1
 """
 
 
-def render_and_run(rundir: Path) -> float:
+SMOKE_SCENE = """\
+# --smoke: the smoke drum (H = 10 d, W = 2.33 d, about 350 grains) at a third of the steps, dumped every
+# 0.57 sqrt(d/g) over a 0.8 s average: four ave/spatial blocks in seconds of LIGGGHTS.
+drum:
+  radius: 10.0
+  thickness: 2.33
+  fill_fraction: 0.5
+  omega: 0.03
+  end_walls: rotating
+grains:
+  diameter_m: 0.003
+  density_kg_m3: 7800.0
+  youngs_modulus_pa: 5.0e+6
+  poisson_ratio: 0.3
+  restitution: 0.6
+friction:
+  particle_particle: 0.4
+  particle_drum: 0.8
+  particle_end_wall: 0.3
+numerics:
+  timestep_fraction: 0.18
+  dump_interval: {seconds: 0.01}
+phases:
+  fill: {seconds: 0.8}
+  transient: {seconds: 0.2}
+  average: {seconds: 0.8}
+seed: 1
+"""
+
+
+def render_and_run(rundir: Path, scene_text: str = SCENE) -> float:
     """Render the scene with dem_cases, add the binary dump and ave/spatial, run; return the wall time in s."""
     rundir.parent.mkdir(parents=True, exist_ok=True)
     scene = rundir.parent / "scene.yaml"
-    scene.write_text(SCENE)
+    scene.write_text(scene_text)
     python = sys.executable
     subprocess.run([python, "-m", "dem_cases", "render", str(scene), "-o", str(rundir)], check=True, cwd=ROOT)
     scene = read_scene(rundir, require=("dump_every_steps", "grain_diameter_si", "dump_columns"))
@@ -243,12 +276,33 @@ def compare(prof, cells, geometry, thickness):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--rerun", action="store_true", help="run LIGGGHTS again")
+    parser.add_argument("--smoke", action="store_true",
+                        help="the smoke drum for seconds instead (SMOKE_SCENE), run afresh; writes only into the"
+                             " --workdir and --output-dir given")
+    parser.add_argument("--workdir", type=Path,
+                        help="the run goes to WORKDIR/case (default runs/postproc_ave_spatial; with --smoke a"
+                             " temporary folder)")
+    parser.add_argument("--output-dir", type=Path,
+                        help="for the JSON and the profile tables (default benchmarks/results; with --smoke a"
+                             " temporary folder)")
     args = parser.parse_args(argv)
-    rundir = RUN_ROOT / "case"
-    if args.rerun or not (rundir / "diagnostics.json").exists():
-        wall = render_and_run(rundir)
+    with tempfile.TemporaryDirectory(prefix="drumflow-ave-spatial-") as tmp:
+        if args.smoke:
+            workdir, output_dir = args.workdir or Path(tmp) / "run", args.output_dir or Path(tmp) / "results"
+        else:
+            workdir, output_dir = args.workdir or RUN_ROOT, args.output_dir or RESULTS
+        check_output_path(output_dir / "postproc_ave_spatial.json")
+        return validate(workdir / "case", output_dir, rerun=args.rerun or args.smoke,
+                        scene_text=SMOKE_SCENE if args.smoke else SCENE, kept=args.output_dir is not None
+                        or not args.smoke)
+
+
+def validate(rundir: Path, output_dir: Path, *, rerun: bool, scene_text: str, kept: bool) -> int:
+    """Run the case in `rundir` if asked or not yet done, make the four comparisons, write them to `output_dir`."""
+    if rerun or not (rundir / "diagnostics.json").exists():
+        wall = render_and_run(rundir, scene_text)
     else:
         wall = float((rundir / "wall_time_s.txt").read_text())
     geometry = DrumGeometry.from_scene(rundir / "scene.json")
@@ -305,12 +359,13 @@ def main(argv=None) -> int:
         "mdanalysis_seconds": text_seconds,
     }
 
-    RESULTS.mkdir(parents=True, exist_ok=True)
+    output_dir.mkdir(parents=True, exist_ok=True)
     md = auto.metadata
     summary = {
-        "command": "python benchmarks/validate_ave_spatial.py",
-        "run": str(rundir.relative_to(ROOT)),
-        "scene": "default drum (H = 20 d, W = 2.33 d, Omega = 0.025), dumps every 1 sqrt(d/g)",
+        "command": "python benchmarks/validate_ave_spatial.py" + (" --smoke" if scene_text == SMOKE_SCENE else ""),
+        "run": str(rundir.relative_to(ROOT)) if rundir.is_relative_to(ROOT) else str(rundir),
+        "scene": "default drum (H = 20 d, W = 2.33 d, Omega = 0.025), dumps every 1 sqrt(d/g)" if scene_text == SCENE
+        else "smoke drum (H = 10 d, W = 2.33 d, Omega = 0.03), dumps every 0.57 sqrt(d/g)",
         "particles": headers[0].natoms,
         "frames": len(headers),
         "dem_wall_time_s": wall,
@@ -332,12 +387,14 @@ def main(argv=None) -> int:
         "cell_size": CELL,
         "block_frames": BLOCK_FRAMES,
     }
-    (RESULTS / "postproc_ave_spatial.json").write_text(json.dumps(summary, indent=2) + "\n")
-    pd.concat(tables).to_csv(RESULTS / "postproc_ave_spatial.csv", index=False, float_format="%.6g")
-    auto.to_dataframe().to_csv(RESULTS / "postproc_default_profile.csv", index=False, float_format="%.6g")
+    (output_dir / "postproc_ave_spatial.json").write_text(json.dumps(summary, indent=2) + "\n")
+    pd.concat(tables).to_csv(output_dir / "postproc_ave_spatial.csv", index=False, float_format="%.6g")
+    auto.to_dataframe().to_csv(output_dir / "postproc_default_profile.csv", index=False, float_format="%.6g")
     print(json.dumps(summary, indent=2))
+    if not kept:
+        print("nothing kept (--smoke without --output-dir)")
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))

@@ -540,3 +540,28 @@ def test_wall_geometry_smoke_runs_the_smooth_smoke_drum_between_mesh_end_walls_a
     fit = json.loads((rundir / "fit.json").read_text())
     # 0.4 s of averaging resolves too little of the smoke drum's creep to fit it: the record says so
     assert fit["status"] in ("fitted", "failed") and 20.0 < fit["theta_deg"] < 50.0 and fit["omega"] == 0.02
+
+
+@pytest.mark.dem
+def test_validate_ave_spatial_smoke_reads_the_dumps_as_liggghts_bins_them(tmp_path):
+    import json
+
+    out = tmp_path / "out"
+    done = _run("benchmarks/validate_ave_spatial.py", "--smoke", "--workdir", str(tmp_path / "run"),
+                "--output-dir", str(out))
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "postproc_ave_spatial.json").read_text())
+    assert summary["command"].endswith("--smoke") and summary["particles"] > 300
+    # 1. the dumps binned into ave/spatial's cells give its counts exactly and its velocities to dump precision
+    reading = summary["reading"]
+    assert reading["blocks"] >= 1 and reading["max_abs_count_difference"] < 1e-9
+    assert reading["max_abs_vx_difference"] < 1e-4
+    # 2, 3. the coarse-grainings compared row by row; 4. MDAnalysis on the text dumps is numpy on the binary ones
+    assert set(summary["profiles_vs_ave_spatial"]) == {"mean", "frame"}
+    assert summary["profiles_vs_ave_spatial"]["mean"]["rows_compared"] > 5
+    same = summary["mdanalysis_text_vs_binary"]
+    assert same["window_equal"] and same["max_abs_velocity_difference"] < 1e-4
+    tables = _csv_rows(out / "postproc_ave_spatial.csv")
+    assert {r["surface_reference"] for r in tables} == {"mean", "frame"}
+    assert (out / "postproc_default_profile.csv").stat().st_size > 0
+    assert (tmp_path / "run" / "case" / "ave_spatial.txt").is_file()
