@@ -33,24 +33,28 @@ Usage::
 
     .venv/bin/python benchmarks/rivals_runs.py            # run what is missing (about 4 x 2-3 min), then analyse
     .venv/bin/python benchmarks/rivals_runs.py --analyse  # only the analysis of finished runs
+    .venv/bin/python benchmarks/rivals_runs.py --smoke [--output-dir DIR]  # the smoke drum: every step, in seconds
 
 The runs go to ``runs/rivals/<case>/`` (not tracked).
 """
 
 from __future__ import annotations
 
-import argparse
 import csv
 import json
 import math
 import subprocess
 import sys
+import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 import yaml
 
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import check_output_path
 from drumflow_base.run_record import children_cpu_s, read_diagnostics, read_scene
 from postproc.contacts import read_contacts
 from postproc.dumps import expand_dump_paths, read_dumps, scan_dumps
@@ -78,15 +82,43 @@ CASES = {  # name: (omega, contacts, stress/atom)
 SETTINGS = ProfileSettings(z_top=2.0)
 
 
-def render(name: str) -> Path:
-    omega, contacts, stress_atom = CASES[name]
-    rundir = RUNS / name
+@dataclass(frozen=True)
+class Setup:
+    """Where the runs and the results go, the scene the cases vary, the cases, and the two the cost compares."""
+
+    runs: Path = RUNS
+    results: Path = RESULTS
+    scene: Path = SCENE
+    cases: dict = field(default_factory=lambda: dict(CASES))
+    changes: dict = field(default_factory=dict)
+    """Blocks of the scene updated before each case's own changes (--smoke's time step and phases)."""
+    cost_pair: tuple[str, str] = ("h20_omega0.02", "h20_omega0.02_nocontacts")
+
+
+SMOKE_CASES = {"h10_omega0.02": (0.02, True, True), "h10_omega0.02_nocontacts": (0.02, False, False)}
+SMOKE_CHANGES = {"numerics": {"timestep_fraction": 0.18, "dump_interval": {"seconds": 0.02}},
+                 "phases": {"transient": {"seconds": 0.2}, "average": {"seconds": 0.4}}}
+"""--smoke: the smoke drum (H = 10 d, about 350 grains) at a third of its steps with short phases, with and
+without contacts, in seconds: every step of the benchmark, none of its numbers."""
+
+
+def smoke_setup(folder: Path) -> Setup:
+    """--smoke's runs and results, both under `folder`."""
+    return Setup(runs=folder / "runs", results=folder / "results", scene=ROOT / "dem_cases" / "scenes" / "smoke.yaml",
+                 cases=dict(SMOKE_CASES), changes=SMOKE_CHANGES, cost_pair=tuple(SMOKE_CASES))
+
+
+def render(name: str, setup: Setup) -> Path:
+    omega, contacts, stress_atom = setup.cases[name]
+    rundir = setup.runs / name
     rundir.mkdir(parents=True, exist_ok=True)
-    data = yaml.safe_load(SCENE.read_text().replace("5.0e6", "5.0e+6"))
+    data = yaml.safe_load(setup.scene.read_text().replace("5.0e6", "5.0e+6"))
+    for block, changes in setup.changes.items():
+        data[block].update(changes)
     data["drum"]["omega"] = omega
     if contacts:
         data["output"] = {"contacts": True}
-    scene = RUNS / f"{name}.yaml"
+    scene = setup.runs / f"{name}.yaml"
     scene.write_text(yaml.safe_dump(data, sort_keys=False))
     subprocess.run([sys.executable, "-m", "dem_cases", "render", str(scene), "-o", str(rundir), "--dump-format",
                     "binary"], check=True, cwd=ROOT)
@@ -106,8 +138,8 @@ def render(name: str) -> Path:
     return rundir
 
 
-def run(name: str) -> dict:
-    rundir = render(name)
+def run(name: str, setup: Setup) -> dict:
+    rundir = render(name, setup)
     before = children_cpu_s()
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "dem_cases", "run", str(rundir)], check=True, cwd=ROOT)
@@ -124,13 +156,13 @@ def disk_per_frame(rundir: Path, pattern: str) -> tuple[int, float]:
     return len(files), float(np.mean([f.stat().st_size for f in files]))
 
 
-def cost_table() -> list[dict]:
+def cost_table(setup: Setup) -> list[dict]:
     rows = []
-    for name in ("h20_omega0.02", "h20_omega0.02_nocontacts"):
-        rundir = RUNS / name
+    for name in setup.cost_pair:
+        rundir = setup.runs / name
         timing = json.loads((rundir / "timing.json").read_text())
         diagnostics = read_diagnostics(rundir, require=("liggghts_loop_time_s", "steps_done"))
-        row = {"case": name, "contacts": CASES[name][1], "wall_s": round(timing["wall_s"], 1),
+        row = {"case": name, "contacts": setup.cases[name][1], "wall_s": round(timing["wall_s"], 1),
                "cpu_s": round(timing["cpu_s"], 1), "liggghts_loop_time_s": round(diagnostics.liggghts_loop_time_s, 1),
                "steps": diagnostics.steps_done}
         for label, pattern in (("atoms", "drum.*.bin"), ("pair", "pair_contacts.*.local"),
@@ -142,9 +174,10 @@ def cost_table() -> list[dict]:
     return rows
 
 
-def stress_atom_check(name: str, frames, stress, profile, geometry, density_si, friction) -> list[dict]:
+def stress_atom_check(name: str, frames, stress, profile, geometry, density_si, friction,
+                      setup: Setup) -> list[dict]:
     """Bin LIGGGHTS' per-atom stress by grain centre (sphere kernel) and compare with the contact lists."""
-    rundir = RUNS / name
+    rundir = setup.runs / name
     d = geometry.grain_diameter_si
     force_unit = density_si * geometry.gravity_si * d**3
     mass_si = density_si * math.pi / 6.0 * d**3
@@ -234,11 +267,12 @@ def stress_atom_check(name: str, frames, stress, profile, geometry, density_si, 
     return rows, summary
 
 
-def analyse(names) -> None:
-    (RESULTS / "profiles").mkdir(parents=True, exist_ok=True)
+def analyse(names, setup: Setup) -> None:
+    results = setup.results
+    (results / "profiles").mkdir(parents=True, exist_ok=True)
     campaign, checks, summaries = [], [], {}
     for name in names:
-        rundir = RUNS / name
+        rundir = setup.runs / name
         geometry = DrumGeometry.from_scene(rundir)
         density = density_from_scene(rundir)
         layout = layout_from_scene(rundir)
@@ -253,54 +287,76 @@ def analyse(names) -> None:
                                                      wall_contacts=wall, pair_friction=pair_friction,
                                                      wall_friction=wall_friction)
         elapsed = time.perf_counter() - start
-        csv_path = RESULTS / "profiles" / f"{name}.csv"
+        csv_path = results / "profiles" / f"{name}.csv"
         stress.metadata["analysis_seconds"] = round(elapsed, 2)
         write_stress_profile(profile, stress, csv_path)
-        campaign.append({"case": name, "profiles": f"profiles/{name}.csv", "omega": CASES[name][0],
+        campaign.append({"case": name, "profiles": f"profiles/{name}.csv", "omega": setup.cases[name][0],
                          "H": geometry.drum_radius or profile.metadata["drum_radius"]})
         summaries[name] = {"momentum_balance": stress.metadata["momentum_balance"],
                            "wall_share": stress.metadata["wall_share"], "theta_deg": profile.theta_deg,
                            "analysis_seconds": round(elapsed, 2)}
-        if CASES[name][2]:
-            rows, summary = stress_atom_check(name, frames, stress, profile, geometry, density, pair_friction)
+        if setup.cases[name][2]:
+            rows, summary = stress_atom_check(name, frames, stress, profile, geometry, density, pair_friction, setup)
             checks += rows
             summaries[name]["stress_atom"] = summary
         print(name, json.dumps(summaries[name]))
-    with open(RESULTS / "campaign.csv", "w", newline="") as handle:
+    with open(results / "campaign.csv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=["case", "profiles", "omega", "H"], lineterminator="\n")
         writer.writeheader()
         writer.writerows(campaign)
     if checks:
-        with open(RESULTS / "stress_atom_check.csv", "w", newline="") as handle:
+        with open(results / "stress_atom_check.csv", "w", newline="") as handle:
             writer = csv.DictWriter(handle, fieldnames=list(checks[0]), lineterminator="\n")
             writer.writeheader()
             for row in checks:
                 writer.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
-    (RESULTS / "runs_summary.json").write_text(json.dumps(summaries, indent=2) + "\n")
+    (results / "runs_summary.json").write_text(json.dumps(summaries, indent=2) + "\n")
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def main(argv=None) -> int:
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--analyse", action="store_true", help="only analyse finished runs")
-    parser.add_argument("--cases", nargs="*", default=list(CASES), help="which runs")
-    args = parser.parse_args()
-    if not args.analyse:
-        for name in args.cases:
-            if (RUNS / name / "diagnostics.json").exists() and (RUNS / name / "timing.json").exists():
+    parser.add_argument("--cases", nargs="*", help="which runs (default: all)")
+    parser.add_argument("--smoke", action="store_true",
+                        help="the smoke drum with and without contacts, short phases, into --output-dir (default a"
+                             " temporary folder): the whole path in seconds")
+    parser.add_argument("--output-dir", type=Path, help="with --smoke: the folder for its runs and results")
+    args = parser.parse_args(argv)
+    if args.output_dir is not None and not args.smoke:
+        parser.error("--output-dir goes with --smoke (the runs go to runs/rivals, the results to"
+                     " benchmarks/results/rivals)")
+    with tempfile.TemporaryDirectory(prefix="drumflow-rivals-") as tmp:
+        setup = smoke_setup(args.output_dir or Path(tmp)) if args.smoke else Setup()
+        unknown = sorted(set(args.cases or ()) - set(setup.cases))
+        if unknown:
+            parser.error(f"--cases: no case {', '.join(unknown)} (known: {', '.join(setup.cases)})")
+        check_output_path(setup.results / "campaign.csv")
+        benchmark(setup, args.cases or list(setup.cases), analyse_only=args.analyse)
+        if args.smoke and args.output_dir is None:
+            print("nothing kept (--smoke without --output-dir)")
+    return 0
+
+
+def benchmark(setup: Setup, cases: list[str], analyse_only: bool = False) -> None:
+    """Run the `cases` that are missing (unless `analyse_only`), then the cost table and the analysis."""
+    runs, results = setup.runs, setup.results
+    if not analyse_only:
+        for name in cases:
+            if (runs / name / "diagnostics.json").exists() and (runs / name / "timing.json").exists():
                 continue
             print(f"running {name}", flush=True)
-            print(run(name), flush=True)
-    done = [n for n in CASES if (RUNS / n / "diagnostics.json").exists()]
-    if all(n in done for n in ("h20_omega0.02", "h20_omega0.02_nocontacts")):
-        rows = cost_table()
-        RESULTS.mkdir(parents=True, exist_ok=True)
-        with open(RESULTS / "contact_cost.csv", "w", newline="") as handle:
+            print(run(name, setup), flush=True)
+    done = [n for n in setup.cases if (runs / n / "diagnostics.json").exists()]
+    if all(n in done for n in setup.cost_pair):
+        rows = cost_table(setup)
+        results.mkdir(parents=True, exist_ok=True)
+        with open(results / "contact_cost.csv", "w", newline="") as handle:
             writer = csv.DictWriter(handle, fieldnames=list(rows[0]), lineterminator="\n")
             writer.writeheader()
             writer.writerows(rows)
         print(rows)
-    analyse([n for n in done if CASES[n][1]])
+    analyse([n for n in done if setup.cases[n][1]], setup)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(run_cli(main))

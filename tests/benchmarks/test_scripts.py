@@ -565,3 +565,24 @@ def test_validate_ave_spatial_smoke_reads_the_dumps_as_liggghts_bins_them(tmp_pa
     assert {r["surface_reference"] for r in tables} == {"mean", "frame"}
     assert (out / "postproc_default_profile.csv").stat().st_size > 0
     assert (tmp_path / "run" / "case" / "ave_spatial.txt").is_file()
+
+
+@pytest.mark.dem
+def test_rivals_runs_smoke_runs_with_and_without_contacts_and_checks_the_stress_against_liggghts(tmp_path):
+    import json
+
+    done = _run("benchmarks/rivals_runs.py", "--smoke", "--output-dir", str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    results = tmp_path / "results"
+    with_contacts, without = _csv_rows(results / "contact_cost.csv")
+    assert (with_contacts["contacts"], without["contacts"]) == ("True", "False")
+    assert int(with_contacts["pair_frames"]) > 0 and without["pair_frames"] == "0"
+    assert with_contacts["steps"] == without["steps"]
+    assert _csv_rows(results / "campaign.csv") == [
+        {"case": "h10_omega0.02", "profiles": "profiles/h10_omega0.02.csv", "omega": "0.02", "H": "10.0"}]
+    summary = json.loads((results / "runs_summary.json").read_text())["h10_omega0.02"]
+    # the contact lists' whole-drum stress is LIGGGHTS' own compute stress/atom, frame by frame
+    assert summary["stress_atom"]["frames"] > 5 and summary["stress_atom"]["trace_max_abs"] < 1e-3
+    assert 0.0 < summary["wall_share"]["z=-1"]["wall_share"] < 1.0
+    assert _csv_rows(results / "stress_atom_check.csv")[0]["case"] == "h10_omega0.02"
+    assert "stress" in json.loads((results / "profiles" / "h10_omega0.02.json").read_text())
