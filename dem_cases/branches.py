@@ -19,9 +19,11 @@ layer and its angle to the new rate. This module starts it there:
     its own transient and averaging. ``branch_source.json`` records the
     parent and the step branched from (:func:`branch_source`).
 
-What carries over is the state of the grains: positions, velocities, spins
-and, since the child's ``physics.lmp`` defines the same contact model before
-the restart is written again, the contact histories. The parent and the
+What carries over is the state of the grains: positions, velocities and
+spins, exactly (``tests/dem_cases/test_branches.py``); the child's
+``physics.lmp`` defines the contact model before the restart is written
+again, so that LIGGGHTS can restore the contact histories from the parent's
+restart (not checked separately). The parent and the
 child must share the grains and the drum (radius, thickness, grain count and
 diameter); the friction, the end walls, the rate and the phases may differ.
 The child's ``phases.transient`` is then the time its flow takes to adjust,
