@@ -19,12 +19,15 @@ advise SCENE.yaml --tolerance T [--quantities gamma0,theta,decay_length] [--tabl
     the scene lies outside what was measured; with ``--strict`` it refuses
     such a scene; with ``--json`` it prints the advice as one JSON document
     instead of the text.
-run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR] [--from-fill FILLDIR]
+run RUNDIR [--np N] [--force] [--fresh] [--workdir DIR] [--from-fill FILLDIR | --from-case PARENTDIR]
     Run (or resume) the case and write ``diagnostics.json``; with
     ``--workdir``, copy the rendered case to DIR and run it there; with
     ``--from-fill``, start it from the finished fill in FILLDIR, which must
     have the case's fill key (:func:`dem_cases.fills.branch_from_fill`; a
-    case already past its fill is left to resume on its own).
+    case already past its fill is left to resume on its own); with
+    ``--from-case``, start it from the flowing bed of the finished case in
+    PARENTDIR, the same grains and drum at another rate
+    (:func:`dem_cases.branches.branch_from_case`, a branched transient).
 fill RUNDIR [--np N] [--force]
     Run only the fill of a rendered case, at rest up to its restart, and
     write ``fill.json`` (:func:`dem_cases.fills.run_fill`): the cases with
@@ -39,6 +42,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from dem_cases.advisor import DEFAULT_QUANTITIES, TABLE, AdviceError, advise
+from dem_cases.branches import branch_from_case
 from dem_cases.deck import DUMP_PATTERN, render_deck, stage_run_folder
 from dem_cases.fills import branch_from_fill, run_fill
 from dem_cases.regimes import estimate_cost, predict_regime
@@ -96,6 +100,8 @@ def build_parser() -> ArgumentParser:
                      help="run in DIR, a copy of RUNDIR (kept if it already holds the same deck)")
     run.add_argument("--from-fill", type=Path, metavar="FILLDIR",
                      help="start from the finished fill in FILLDIR (made by 'fill'; the same fill key)")
+    run.add_argument("--from-case", type=Path, metavar="PARENTDIR",
+                     help="start from the flowing bed of the finished case in PARENTDIR (the same grains and drum)")
 
     fill = commands.add_parser("fill", help="run only the fill of a rendered case, to share it")
     fill.add_argument("rundir", type=Path, help="run folder made by 'render'")
@@ -222,6 +228,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "from_fill", None) is not None and args.fresh:
         parser.error("--fresh starts from step 0 and --from-fill from the fill's restart; give one of them")
+    if getattr(args, "from_case", None) is not None and (args.fresh or args.from_fill is not None):
+        parser.error("--from-case starts from another case's restart; give it without --fresh and --from-fill")
     if args.command == "check":
         check_scene(args.scene, as_json=args.json)
     elif args.command == "advise":
@@ -244,7 +252,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # and branching from a fill replaces its logs and restarts.
         if args.workdir is not None:
             staging = run_lock(args.workdir, create=True)
-        elif args.from_fill is not None:
+        elif args.from_fill is not None or args.from_case is not None:
             staging = run_lock(args.rundir)
         else:
             staging = contextlib.nullcontext()
@@ -253,6 +261,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 args.rundir = stage_run_folder(args.rundir, args.workdir)
             if args.from_fill is not None:
                 branch_from_fill(args.from_fill, args.rundir, progress_stream=sys.stderr)
+            if args.from_case is not None:
+                branch_from_case(args.from_case, args.rundir, nprocs=args.np, progress_stream=sys.stderr)
             diagnostics = run_case(args.rundir, nprocs=args.np, force=args.force, fresh=args.fresh)
         print(
             f"{args.rundir}: {diagnostics['steps_done']} steps, {diagnostics['atoms']} grains,"

@@ -119,3 +119,25 @@ def test_a_child_with_another_drum_is_refused_naming_the_field(branched, tmp_pat
         branch_from_case(branched["parent"], other)
     assert str(other) in str(info.value) and str(branched["parent"]) in str(info.value)
     assert not restart_files(other)
+
+
+@pytest.mark.dem
+def test_the_cli_runs_a_case_from_another_cases_bed(branched, tmp_path, capsys):
+    from dem_cases.cli import main
+
+    child = tmp_path / "omega0.03"
+    render_deck(_smoke(**{"drum.omega": 0.03, "phases.transient": {"seconds": 0.1}}), child)
+    assert main(["run", str(child), "--from-case", str(branched["parent"])]) == 0
+    assert branch_source(child)["parent_case"] == "omega0.02"
+    assert "branched from omega0.02" in capsys.readouterr().err
+    assert read_run_folder(child) and (child / "diagnostics.json").is_file()
+
+
+def test_the_cli_refuses_from_case_with_fresh_in_one_line(tmp_path, capsys):
+    from dem_cases.cli import main
+
+    with pytest.raises(SystemExit) as info:
+        main(["run", str(tmp_path), "--from-case", str(tmp_path), "--fresh"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--from-case" in err and "--fresh" in err
