@@ -50,6 +50,50 @@ writes ``analysis_bias.csv`` (the table), ``analysis_bias_fits.csv`` (every
 fit) and ``analysis_bias.json`` (the summary) into the output folder, and
 prints the table. ``--smoke`` runs one small truth with 2 seeds; its numbers
 mean nothing.
+
+Result (2026-12-21, this 2-core machine, ``nice -n 19`` beside two DEM runs:
+8 truths x 8 seeds x 7 choices, 448 fits, none failed, 125 s wall, 103 s
+CPU; the committed benchmarks/results/analysis_bias*.{csv,json}, and
+docs/benchmarks.md, "Analysis choices on synthetic truth"):
+
+- No choice is unbiased within 2 standard errors for all four quantities in
+  every truth. The baseline (Heaviside, per-frame surface) is the least
+  biased coarse-graining for gamma0 and as good as any for lambda: gamma0 -0.2 to -1.8%
+  (unbiased in 2 of 8 truths), lambda -4.0 to +2.1% (3 of 8; beyond +-1.6%
+  only at H = 30 d), R -0.6 to -6.1% (0 of 8), theta -0.10 to +0.06 deg
+  (7 of 8). The Gaussian kernel takes gamma0 down by 1.0-9.7% (0 of 8),
+  the mean surface by 0.4-2.8% (0 of 8).
+- R's residual is -0.06 to -0.18 d in every truth and follows where the
+  surface is found: 0.10-0.23 d below the synthetic's top of grain centres.
+  It is common to every variant, so their spread cannot see it; the
+  Gaussian kernel's own smoothing pushes R up and cancels part of it (R
+  unbiased in 6 of 8 truths with both variants at once, at the price of
+  gamma0 -1.4 to -10.8%). Dropping the top row (``top_down``, whose bin is
+  read low where the grains' volume ends at the surface) leaves gamma0
+  within 0.6% of the truth and unbiased in 7 of 8 truths. Moving the bottom
+  end by a row moves the fitted values by 0.3% or less, except lambda at
+  H = 30 d, lambda = 3.7 d, R/lambda = 3 (+1.1%, -0.65%; baseline -4.0%):
+  there the creep still runs at the wall, the noise-floor rule takes it for
+  the floor (0.019 sqrt(g d)) and the window stops 5 d below the layer.
+- Against the errors: the baseline's |bias| is, in the median over truths,
+  1.1 (gamma0), 1.1 (lambda), 4.6 (R) and 0.3 (theta) times the fits' own
+  statistical error, and at most 1.2, 2.1, 5.4 and 1.5 times the archived
+  paper-drum campaign's median errors (1.5%, 1.9%, 1.1%, 0.065 deg). At the
+  truth closest to the paper's drum (H = 75 d, lambda = 3.7 d, R/lambda = 3)
+  it is gamma0 -0.21 +- 0.09%, lambda +0.42 +- 0.13%, R -1.08 +- 0.16%
+  (-0.12 d) and theta -0.10 +- 0.03 deg.
+- Half the variant spread overstates gamma0's residual in 7 of 8 truths
+  (0.4-4.0% against 0.2-1.8%: it is the Gaussian kernel's own bias),
+  matches lambda's within the errors in 6 of 8 (understates it in 2),
+  understates R's in all 8 (0.2-2.6%, 0.02-0.08 d, against 0.6-6.1%,
+  0.06-0.18 d), and is 0 for theta, which every variant shares (understated
+  in 1 of 8 truths, the one above).
+
+Assumptions that decide some of this: the synthetic profile rides on each
+frame's own surface (so the mean surface can only smear it), the centres end
+sharply at z = 0 over two volume-fraction plateaus (where a surface finder
+puts z = 0 on a real, gradual bed is not measured here), frames are
+independent, and the truth is the asymptotic Eq. 11.
 """
 
 import csv
@@ -481,6 +525,12 @@ def _json_safe(value):
     return value
 
 
+def _shown(path: Path) -> str:
+    """`path` relative to the checkout when it lies inside it."""
+    path = path.resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
+
+
 def load_choices(config_path: Path) -> tuple[dict, list[str], str, float]:
     """The coarse-graining settings of each choice, the judge's variants, and the fit form and wall margin."""
     config = yaml.safe_load(config_path.read_text())
@@ -552,7 +602,7 @@ def main(argv=None):
                     "python": platform.python_version()},
         "wall_s": wall, "cpu_s": cpu, "smoke": args.smoke,
         "settings": {"seeds": args.seeds, "frames": args.frames, "theta_jitter_deg": args.theta_jitter,
-                     "offset_jitter": args.offset_jitter, "config": str(config_path), "form": form,
+                     "offset_jitter": args.offset_jitter, "config": _shown(config_path), "form": form,
                      "wall_margin": wall_margin, "window_shift": WINDOW_SHIFT, "choices": choices,
                      "judge_variants": judge_variants},
         "truths": [{"name": t.name, "H": t.H, "lam": t.lam, "R": t.R, "gamma0": t.gamma0, "theta_deg": t.theta_deg}
