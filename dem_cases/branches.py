@@ -42,6 +42,7 @@ from pathlib import Path
 from dem_cases.errors import RunError
 from dem_cases.logs import parse_log
 from dem_cases.runner import (
+    BRANCH_SOURCE,
     LOG_NAME,
     end_step,
     finished_run,
@@ -57,7 +58,6 @@ from drumflow_base.io import atomic_open, write_json
 from drumflow_base.run_record import children_cpu_s
 
 BRANCH_DECK = "in.branch"
-BRANCH_SOURCE = "branch_source.json"
 
 SHARED = ("particle_count", "grain_diameter_si", "drum_radius")
 """What a parent and its child must share (``scene.json``'s ``derived``), besides the drum's thickness."""

@@ -78,6 +78,9 @@ from drumflow_base.run_record import (
 )
 
 LOG_NAME = "log.liggghts"
+
+BRANCH_SOURCE = "branch_source.json"
+"""Where a run branched from another case's flowing bed records its parent (:mod:`dem_cases.branches`)."""
 LOCK_NAME = "run.lock"
 KEEP_RESTARTS = 2
 """Restart files kept: the newest complete one and the one before it."""
@@ -840,7 +843,8 @@ def _run_locked(rundir: Path, data: dict, *, nprocs: int, force: bool, fresh: bo
         diagnostics["average_stop"] = _average_stop(derived, checks, end)
     diagnostics["deck_sha256"] = deck_fingerprint(rundir)
     write_json(diagnostics_path, diagnostics)
-    advice = fill_advice(diagnostics)
+    # A branched run's bed at its fill step is its parent's flowing bed, not a settled fill: no fill advice.
+    advice = None if (rundir / BRANCH_SOURCE).is_file() else fill_advice(diagnostics)
     if advice:
         log(f"{rundir.name}: warning: {advice}")
     if checks is not None and checks.check is not None and not diagnostics["average_stop"]["met"]:

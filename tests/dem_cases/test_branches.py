@@ -87,6 +87,7 @@ def test_the_child_starts_at_its_fill_step_from_the_parents_newest_restart(branc
     assert diagnostics["resumed_from"] == [fill_step]
     assert diagnostics["steps_done"] == diagnostics["steps_total"]
     assert diagnostics["atoms"] == 346 and diagnostics["atoms_constant"] is True
+    assert "settled to fill" not in branched["log"], "a branched run's bed is its parent's, not a fill to advise on"
 
 
 @pytest.mark.dem
