@@ -160,9 +160,15 @@ def _case_name(prefix: str, point: Mapping[str, Any]) -> str:
 
 
 def _series_key(scene: Scene) -> str:
-    """What a case's scene is apart from its rotation rate and seed, as canonical JSON."""
+    """What a case's scene is apart from its rotation rate and seed, as canonical JSON.
+
+    As in :func:`scene_family`, the phases, the numerics and the output are
+    left out: they say how a case is run (a branched case's short transient,
+    a longer averaging, contact lists), not which drum and material it is.
+    """
     data = scene.to_dict()
-    data.pop("seed", None)
+    for key in ("seed", "phases", "numerics", "output"):
+        data.pop(key, None)
     data.get("drum", {}).pop("omega", None)
     return json.dumps(data, sort_keys=True, default=str)
 

@@ -89,6 +89,20 @@ def _branching(**child):
     ]}
 
 
+def test_cases_run_differently_share_their_series_but_other_walls_do_not():
+    campaign = {"name": "c", "groups": [
+        {"scene": "smoke", "label": "a", "sweep": {"drum.omega": [0.02]}},
+        {"scene": "smoke", "label": "b", "branch_from": "c_a_omega0.02",
+         "set": {"phases.transient": {"seconds": 0.1}, "output.contacts": True, "numerics.neighbor_skin": 0.5},
+         "sweep": {"drum.omega": [0.03]}},
+        {"scene": "smoke", "label": "s", "set": {"drum.end_walls": "frictionless", "friction.particle_end_wall": 0.0},
+         "sweep": {"drum.omega": [0.02]}},
+    ]}
+    series = {c.name: c.series for c in expand_campaign(campaign)}
+    assert series["c_b_omega0.03"] == series["c_a_omega0.02"] == "c_a"
+    assert series["c_s_omega0.02"] == "c_s"
+
+
 def test_a_branched_group_names_its_parent_in_every_case():
     cases = {c.name: c for c in expand_campaign(_branching(set={"drum.end_walls": "frictionless", "friction.particle_end_wall": 0.0}))}
     assert cases["c_a_omega0.02"].branch_from is None
