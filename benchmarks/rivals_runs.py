@@ -95,11 +95,12 @@ class Setup:
     cost_pair: tuple[str, str] = ("h20_omega0.02", "h20_omega0.02_nocontacts")
 
 
-SMOKE_CASES = {"h10_omega0.02": (0.02, True, True), "h10_omega0.02_nocontacts": (0.02, False, False)}
-SMOKE_CHANGES = {"numerics": {"timestep_fraction": 0.18, "dump_interval": {"seconds": 0.02}},
+SMOKE_CASES = {"h6_omega0.02": (0.02, True, True), "h6_omega0.02_nocontacts": (0.02, False, False)}
+SMOKE_CHANGES = {"drum": {"radius": 6.0},
+                 "numerics": {"timestep_fraction": 0.18, "dump_interval": {"seconds": 0.02}},
                  "phases": {"transient": {"seconds": 0.2}, "average": {"seconds": 0.4}}}
-"""--smoke: the smoke drum (H = 10 d, about 350 grains) at a third of its steps with short phases, with and
-without contacts, in seconds: every step of the benchmark, none of its numbers."""
+"""--smoke: the smoke drum made smaller (H = 6 d, about 120 grains) at a third of its steps with short phases,
+with and without contacts, in seconds: every step of the benchmark, none of its numbers."""
 
 
 def smoke_setup(folder: Path) -> Setup:

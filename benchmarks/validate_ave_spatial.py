@@ -91,10 +91,10 @@ seed: 1
 
 
 SMOKE_SCENE = """\
-# --smoke: the smoke drum (H = 10 d, W = 2.33 d, about 350 grains) at a third of the steps, dumped every
-# 0.57 sqrt(d/g) over a 0.8 s average: four ave/spatial blocks in seconds of LIGGGHTS.
+# --smoke: the smoke drum made smaller (H = 7 d, W = 2.33 d, about 170 grains) at a third of the steps,
+# dumped every 0.57 sqrt(d/g) over a 0.8 s average: four ave/spatial blocks in seconds of LIGGGHTS.
 drum:
-  radius: 10.0
+  radius: 7.0
   thickness: 2.33
   fill_fraction: 0.5
   omega: 0.03
@@ -365,7 +365,7 @@ def validate(rundir: Path, output_dir: Path, *, rerun: bool, scene_text: str, ke
         "command": "python benchmarks/validate_ave_spatial.py" + (" --smoke" if scene_text == SMOKE_SCENE else ""),
         "run": str(rundir.relative_to(ROOT)) if rundir.is_relative_to(ROOT) else str(rundir),
         "scene": "default drum (H = 20 d, W = 2.33 d, Omega = 0.025), dumps every 1 sqrt(d/g)" if scene_text == SCENE
-        else "smoke drum (H = 10 d, W = 2.33 d, Omega = 0.03), dumps every 0.57 sqrt(d/g)",
+        else "smaller smoke drum (H = 7 d, W = 2.33 d, Omega = 0.03), dumps every 0.57 sqrt(d/g)",
         "particles": headers[0].natoms,
         "frames": len(headers),
         "dem_wall_time_s": wall,

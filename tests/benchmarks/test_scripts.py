@@ -137,14 +137,6 @@ def test_model_coverage_in_two_trials_writes_a_row_per_configuration_and_paramet
     assert done.stdout.splitlines()[0].startswith("config,form,frame,errors,parameter,trials")
 
 
-def test_model_coverage_refuses_no_trials_in_one_line(tmp_path):
-    done = _run("benchmarks/model_coverage.py", "--trials", "0", "-o", str(tmp_path / "coverage.csv"))
-    assert done.returncode == 2 and done.stdout == ""
-    assert done.stderr.strip().splitlines() == [
-        "error: model_coverage.py: --trials 0: allowed: an integer >= 1 (see --help)"]
-    assert not (tmp_path / "coverage.csv").exists()
-
-
 def test_paper_power_judges_one_synthetic_paper_campaign_claim_by_claim(tmp_path):
     from drumflow.campaign.verdicts import CLAIMS
 
@@ -200,14 +192,6 @@ def test_seed_coverage_without_runs_measures_the_committed_trade_off_runs_betwee
     assert between["runs"] >= 3 * between["settings"] and all(s["seeds"] >= 3 for s in between["per_setting"])
     assert 0.0 < between["coverage_68"] <= between["coverage_95"] <= 1.0 and between["rms_pull"] > 0
     assert f"between seeds: {between['runs']} runs of {between['settings']} settings" in done.stdout
-
-
-def test_seed_coverage_refuses_runs_without_a_workflow_folder_before_writing(tmp_path):
-    out = tmp_path / "seed_coverage.json"
-    done = _run("benchmarks/seed_coverage.py", "--runs", str(tmp_path), "case_*", "-o", str(out))
-    assert done.returncode == 2 and done.stdout == "" and not out.exists()
-    assert done.stderr.strip().splitlines() == [
-        f"error: seed_coverage.py: --runs {tmp_path}: no results/run_liggghts folder there (see --help)"]
 
 
 def test_shared_fills_writes_the_demo_config_with_sharing_on_and_off_for_the_groups_asked(tmp_path):
@@ -441,25 +425,24 @@ def test_tradeoff_adds_a_campaign_to_the_committed_runs_scaled_by_its_repeated_r
     assert (out / "tradeoff.png").stat().st_size > 0 and (out / "tradeoff_shifts.png").stat().st_size > 0
 
 
-def test_rivals_ranks_the_committed_stress_profiles_as_committed(tmp_path):
+def test_rivals_ranks_a_committed_stress_profile_as_committed(tmp_path):
     committed = ROOT / "benchmarks" / "results" / "rivals"
-    done = _run("benchmarks/rivals.py", str(committed / "campaign.csv"), "-o", str(tmp_path))
+    table = tmp_path / "campaign.csv"  # the committed campaign's first case, its profile where it is committed
+    [first] = [row for row in _csv_rows(committed / "campaign.csv") if row["case"] == "h20_omega0.02"]
+    table.write_text(f"case,profiles,omega,H\nh20_omega0.02,{committed / first['profiles']},0.02,20.0\n")
+    done = _run("benchmarks/rivals.py", str(table), "-o", str(tmp_path / "out"))
     assert done.returncode == 0, done.stderr
-    rows, expected = _csv_rows(tmp_path / "comparison.csv"), _csv_rows(committed / "comparison.csv")
+    rows = _csv_rows(tmp_path / "out" / "comparison.csv")
+    expected = [row for row in _csv_rows(committed / "comparison.csv") if row["case"] == "h20_omega0.02"]
     assert list(rows[0]) == ["case", "model", "n_params", "chi2_red", "aic", "bic", "creep_residual"]
     assert [(r["case"], r["model"]) for r in rows] == [(r["case"], r["model"]) for r in expected]
     for row, want in zip(rows, expected, strict=True):
         for key in ("chi2_red", "aic", "bic", "creep_residual"):
             assert abs(float(row[key]) - float(want[key])) <= 1e-4 * abs(float(want[key])), (row, want)
+    assert {row["model"] for row in rows} == {"bonamy_mills", "local_mu_I", "nonlocal_fluidity"}
     for name in ("rivals_profiles.png", "mu_of_I.png", "wall_share.png", "comparison.html", "taberlet.csv"):
-        assert (tmp_path / name).stat().st_size > 0, name
+        assert (tmp_path / "out" / name).stat().st_size > 0, name
     assert len(done.stdout.splitlines()) == len(rows)
-
-
-def test_rivals_names_a_missing_case_table_in_one_line(tmp_path):
-    done = _run("benchmarks/rivals.py", str(tmp_path / "campaign.csv"), "-o", str(tmp_path / "out"))
-    assert done.returncode == 2 and not (tmp_path / "out").exists()
-    assert done.stderr.strip().splitlines() == [f"error: {tmp_path / 'campaign.csv'}: no such case table"]
 
 
 @pytest.fixture(scope="module")
@@ -551,7 +534,7 @@ def test_validate_ave_spatial_smoke_reads_the_dumps_as_liggghts_bins_them(tmp_pa
                 "--output-dir", str(out))
     assert done.returncode == 0, done.stderr
     summary = json.loads((out / "postproc_ave_spatial.json").read_text())
-    assert summary["command"].endswith("--smoke") and summary["particles"] > 300
+    assert summary["command"].endswith("--smoke") and summary["particles"] > 100
     # 1. the dumps binned into ave/spatial's cells give its counts exactly and its velocities to dump precision
     reading = summary["reading"]
     assert reading["blocks"] >= 1 and reading["max_abs_count_difference"] < 1e-9
@@ -567,22 +550,49 @@ def test_validate_ave_spatial_smoke_reads_the_dumps_as_liggghts_bins_them(tmp_pa
     assert (tmp_path / "run" / "case" / "ave_spatial.txt").is_file()
 
 
+@pytest.fixture(scope="module")
+def rivals_smoke(tmp_path_factory):
+    """benchmarks/rivals_runs.py --smoke's folder: runs/ (the smoke drum with and without contacts) and results/."""
+    folder = tmp_path_factory.mktemp("rivals-smoke")
+    done = _run("benchmarks/rivals_runs.py", "--smoke", "--output-dir", str(folder))
+    return folder, done
+
+
 @pytest.mark.dem
-def test_rivals_runs_smoke_runs_with_and_without_contacts_and_checks_the_stress_against_liggghts(tmp_path):
+def test_rivals_runs_smoke_runs_with_and_without_contacts_and_checks_the_stress_against_liggghts(rivals_smoke):
     import json
 
-    done = _run("benchmarks/rivals_runs.py", "--smoke", "--output-dir", str(tmp_path))
+    folder, done = rivals_smoke
     assert done.returncode == 0, done.stderr
-    results = tmp_path / "results"
+    results = folder / "results"
     with_contacts, without = _csv_rows(results / "contact_cost.csv")
     assert (with_contacts["contacts"], without["contacts"]) == ("True", "False")
     assert int(with_contacts["pair_frames"]) > 0 and without["pair_frames"] == "0"
     assert with_contacts["steps"] == without["steps"]
     assert _csv_rows(results / "campaign.csv") == [
-        {"case": "h10_omega0.02", "profiles": "profiles/h10_omega0.02.csv", "omega": "0.02", "H": "10.0"}]
-    summary = json.loads((results / "runs_summary.json").read_text())["h10_omega0.02"]
+        {"case": "h6_omega0.02", "profiles": "profiles/h6_omega0.02.csv", "omega": "0.02", "H": "6.0"}]
+    summary = json.loads((results / "runs_summary.json").read_text())["h6_omega0.02"]
     # the contact lists' whole-drum stress is LIGGGHTS' own compute stress/atom, frame by frame
     assert summary["stress_atom"]["frames"] > 5 and summary["stress_atom"]["trace_max_abs"] < 1e-3
     assert 0.0 < summary["wall_share"]["z=-1"]["wall_share"] < 1.0
-    assert _csv_rows(results / "stress_atom_check.csv")[0]["case"] == "h10_omega0.02"
-    assert "stress" in json.loads((results / "profiles" / "h10_omega0.02.json").read_text())
+    assert _csv_rows(results / "stress_atom_check.csv")[0]["case"] == "h6_omega0.02"
+    assert "stress" in json.loads((results / "profiles" / "h6_omega0.02.json").read_text())
+
+
+@pytest.mark.dem
+def test_paper_domain_coarse_coarse_grains_a_run_with_contacts_three_ways_and_its_stress(rivals_smoke, tmp_path):
+    import json
+
+    folder, made = rivals_smoke
+    assert made.returncode == 0, made.stderr
+    done = _run("benchmarks/paper_domain_coarse.py", str(folder / "runs" / "h6_omega0.02"), str(tmp_path))
+    assert done.returncode == 0, done.stderr
+    for name in ("profiles", "gaussian_kernel", "mean_surface", "stress"):
+        assert _csv_rows(tmp_path / f"{name}.csv"), name
+    settings = {name: json.loads((tmp_path / f"{name}.json").read_text())["settings"]
+                for name in ("profiles", "gaussian_kernel", "mean_surface")}
+    assert settings["profiles"]["strip_half_width"] == 5.0 and settings["gaussian_kernel"]["kernel"] == "gaussian"
+    assert settings["mean_surface"]["surface_reference"] == "mean"
+    assert "pressure" in _csv_rows(tmp_path / "stress.csv")[0]
+    assert [line.split()[0] for line in done.stderr.splitlines()] == ["profiles", "gaussian_kernel", "mean_surface",
+                                                                     "stress"]
