@@ -26,7 +26,6 @@ it. ``--smoke`` judges one campaign of each truth and writes nothing.
     .venv/bin/python benchmarks/verdict_rates.py --true 40 --broken 10
 """
 
-import argparse
 import sys
 import tempfile
 import time
@@ -38,7 +37,8 @@ import pandas as pd
 from drumflow.campaign.judge import judge_campaign, read_case_table
 from drumflow.campaign.synthetic import Truth, write_synthetic_campaign
 from drumflow.campaign.verdicts import CLAIMS
-from drumflow_base.io import atomic_open
+from drumflow_base.cli import ArgumentParser, run_cli
+from drumflow_base.io import atomic_open, check_output_path
 
 LAYOUTS = {
     "demo": ([{"omega": w, "H": 20.0} for w in (0.01, 0.02, 0.03, 0.04)]
@@ -88,7 +88,7 @@ def _write(rows, path):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser = ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--true", type=int, default=40, help="model-true campaigns per layout")
     parser.add_argument("--broken", type=int, default=10, help="campaigns per broken truth and layout")
     parser.add_argument("--smoke", action="store_true", help="one campaign of each truth, nothing written")
@@ -97,6 +97,8 @@ def main(argv=None) -> int:
     if args.true < 1 or args.broken < 1:
         print("verdict_rates.py: --true and --broken: allowed: integers >= 1", file=sys.stderr)
         return 2
+    if not args.smoke:
+        check_output_path(args.output)
     n_true, n_broken = (1, 1) if args.smoke else (args.true, args.broken)
     started = time.monotonic()
     rows = []
@@ -119,4 +121,4 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(run_cli(main))
