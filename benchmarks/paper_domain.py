@@ -102,6 +102,12 @@ def collect_campaign(workdir: Path, config_path: Path, outdir: Path) -> tuple[li
     checked = load_campaign_config(config_path, base_dir=config_path.resolve().parent.parent)
     results = workdir / "results"
     rows, missing = [], []
+    share = checked["config"]["dem"].get("share_fills", True)
+    keys: dict[str, list[str]] = {}
+    for other in checked["cases"].values():
+        if other.branch_from is None:
+            keys.setdefault(fill_key(other.scene), []).append(other.name)
+    shared_fill = {n for names in keys.values() if share and len(names) > 1 for n in names}
     for name, case in sorted(checked["cases"].items()):
         plain = results / "coarse_grain_profiles" / name / "profiles.csv"
         stress = results / "coarse_grain_stress" / name / "profiles.csv"
@@ -131,9 +137,11 @@ def collect_campaign(workdir: Path, config_path: Path, outdir: Path) -> tuple[li
                 shutil.copyfile(source, folder / target)
         judged = "stress.csv" if (folder / "stress.csv").is_file() else "profiles.csv"
         data = run.data
-        steps = None
-        if data.get("particle_steps_per_second") and data.get("liggghts_loop_time_s"):
-            steps = round(float(data["particle_steps_per_second"]) * float(data["liggghts_loop_time_s"]))
+        # The run's own steps times its grains: from the fill step for a case that started from a shared
+        # fill or another case's bed, from step 0 (its own fill) otherwise. Not LIGGGHTS' loop counts: a
+        # run stopped at its errors ends its last loop early, and LIGGGHTS still reports the planned steps.
+        start = plan_schedule(case.scene).fill if (case.branch_from or name in shared_fill) else 0
+        steps = int(data["atoms"]) * (int(data["steps_done"]) - start)
         rows.append({"case": name, "profiles": f"cases/{name}/{judged}", "omega": case.omega, "H": case.radius,
                      "restitution": case.scene.grains.restitution, "series": case.series,
                      "family": scene_family(case.scene.to_dict()), "cpu_s": run.cpu_time_s,
