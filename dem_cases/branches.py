@@ -44,6 +44,7 @@ from dem_cases.logs import parse_log
 from dem_cases.runner import (
     BRANCH_SOURCE,
     LOG_NAME,
+    discard_attempts,
     end_step,
     finished_run,
     liggghts_command,
@@ -51,8 +52,8 @@ from dem_cases.runner import (
     newest_complete_restart,
     previous_logs,
     read_run_folder,
-    restart_files,
     run_lock,
+    started_from,
 )
 from drumflow_base.io import atomic_open, write_json
 from drumflow_base.run_record import children_cpu_s
@@ -200,20 +201,12 @@ def branch_from_case(parentdir: str | Path, rundir: str | Path, *, nprocs: int =
             progress_stream.flush()
 
     with run_lock(rundir):
-        try:
-            finished, _ = finished_run(rundir, child)
-        except RunError:
-            finished = "refused"  # diagnostics of another deck: the runner says so, in its own words
+        finished, own = started_from(rundir, child)
         done = branch_source(rundir)
-        rows, _, _ = merged_rows(previous_logs(rundir))
-        own = newest_complete_restart(rundir, rows[-1].step if rows else -1)
-        if finished is not None or (done is not None and own is not None and own[0] >= step):
+        if finished or (done is not None and own is not None and own[0] >= step):
             say(f"{rundir.name}: already started (step {step}); not branched from {parentdir} again")
             return None
-        for old in previous_logs(rundir):
-            old.unlink()
-        for _, path in restart_files(rundir):
-            path.unlink()
+        discard_attempts(rundir)
         (rundir / BRANCH_SOURCE).unlink(missing_ok=True)
         try:
             (rundir / "restart").mkdir(exist_ok=True)

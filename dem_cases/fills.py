@@ -57,14 +57,13 @@ from dem_cases.runner import (
     Progress,
     check_timestep,
     deck_fingerprint,
-    finished_run,
+    discard_attempts,
     liggghts_command,
-    merged_rows,
-    newest_complete_restart,
     previous_logs,
     read_run_folder,
     restart_files,
     run_lock,
+    started_from,
     stream_run,
     unlogged_steps,
 )
@@ -346,20 +345,12 @@ def branch_from_fill(filldir: str | Path, rundir: str | Path, *, progress_stream
             progress_stream.flush()
 
     with run_lock(rundir):
-        try:
-            finished, _ = finished_run(rundir, data)
-        except RunError:
-            finished = "refused"  # diagnostics of another deck: the runner says so, in its own words
-        rows, _, _ = merged_rows(previous_logs(rundir))
-        own = newest_complete_restart(rundir, rows[-1].step if rows else -1)
-        if finished is not None or (own is not None and own[0] >= step):
+        finished, own = started_from(rundir, data)
+        if finished or (own is not None and own[0] >= step):
             say(f"{rundir.name}: already past its fill (step {step}); not branched from {filldir}")
             return None
         try:
-            for old in previous_logs(rundir):
-                old.unlink()
-            for _, path in restart_files(rundir):
-                path.unlink()
+            discard_attempts(rundir)
             (rundir / "restart").mkdir(exist_ok=True)
             _copy(filldir / fill["restart"], rundir / "restart" / Path(fill["restart"]).name)
             log = rundir / f"{LOG_NAME}.1"

@@ -345,6 +345,37 @@ def previous_logs(rundir: Path) -> list[Path]:
     return logs
 
 
+def started_from(rundir: Path, data: dict) -> tuple[bool, tuple[int, Path] | None]:
+    """Whether the run in `rundir` is finished (or holds another deck's diagnostics), and its newest whole restart.
+
+    What a branch (from a shared fill or from another case) checks before it
+    replaces a run folder's logs and restarts: a finished run, or one past
+    the step it would start from, is left alone.
+
+    Returns
+    -------
+    finished : bool
+        True when ``diagnostics.json`` holds a finished run of this deck, or
+        diagnostics the runner would refuse (it says so, in its own words).
+    restart : (int, Path) or None
+        :func:`newest_complete_restart` of the logged steps.
+    """
+    try:
+        finished = finished_run(rundir, data)[0] is not None
+    except RunError:
+        finished = True
+    rows, _, _ = merged_rows(previous_logs(rundir))
+    return finished, newest_complete_restart(rundir, rows[-1].step if rows else -1)
+
+
+def discard_attempts(rundir: Path) -> None:
+    """Remove every log and restart file of the run in `rundir` (its dumps stay), before a branch replaces them."""
+    for old in previous_logs(rundir):
+        old.unlink()
+    for _, path in restart_files(rundir):
+        path.unlink()
+
+
 def merged_rows(logs: list[Path]) -> tuple[list[ThermoRow], list, list[int]]:
     """Thermo rows of all attempts, with a later attempt replacing what it re-ran.
 
