@@ -32,8 +32,6 @@ which the steady-state detector checks (MSER-5 on the child's own frames,
 is statistically equivalent to one run from the fill.
 """
 
-import hashlib
-import json
 import os
 import subprocess
 import time
@@ -53,9 +51,10 @@ from dem_cases.runner import (
     previous_logs,
     read_run_folder,
     run_lock,
+    start_record,
     started_from,
 )
-from drumflow_base.io import atomic_open, write_json
+from drumflow_base.io import atomic_open, file_sha256, write_json
 from drumflow_base.run_record import children_cpu_s
 
 BRANCH_DECK = "in.branch"
@@ -64,14 +63,6 @@ SHARED = ("particle_count", "grain_diameter_si", "drum_radius")
 """What a parent and its child must share (``scene.json``'s ``derived``), besides the drum's thickness."""
 
 __all__ = ["BRANCH_DECK", "BRANCH_SOURCE", "branch_deck", "branch_from_case", "branch_source"]
-
-
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as handle:
-        while chunk := handle.read(1 << 20):
-            digest.update(chunk)
-    return digest.hexdigest()
 
 
 def branch_deck(rundir: str | Path, restart: str | Path, step: int) -> str:
@@ -143,17 +134,9 @@ def branch_source(rundir: str | Path) -> dict | None:
     """Where the case in `rundir` was branched from, or None if it was not (or has run again from step 0).
 
     The record of ``branch_source.json`` counts only while the branch's log
-    is still the case's ``log.liggghts.1``.
+    is still the case's ``log.liggghts.1`` (:func:`dem_cases.runner.start_record`).
     """
-    rundir = Path(rundir)
-    try:
-        record = json.loads((rundir / BRANCH_SOURCE).read_text())
-        log = rundir / record["log"]
-        if not log.is_file() or _sha256(log) != record["log_sha256"]:
-            return None
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        return None
-    return record
+    return start_record(rundir, BRANCH_SOURCE)
 
 
 def branch_from_case(parentdir: str | Path, rundir: str | Path, *, nprocs: int = 1,
@@ -238,9 +221,9 @@ def branch_from_case(parentdir: str | Path, rundir: str | Path, *, nprocs: int =
             "parent_step": parent_step,
             "parent_omega": parent["derived"]["omega"],
             "step": step,
-            "restart_sha256": _sha256(written),
+            "restart_sha256": file_sha256(written),
             "log": first.name,
-            "log_sha256": _sha256(first),
+            "log_sha256": file_sha256(first),
             "cpu_time_s": cpu,
             "wall_time_s": wall,
         }

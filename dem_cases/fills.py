@@ -37,7 +37,6 @@ anywhere), so it is another realisation of the same case, as statistically
 equivalent as a resumed run.
 """
 
-import hashlib
 import json
 import math
 import os
@@ -63,12 +62,13 @@ from dem_cases.runner import (
     read_run_folder,
     restart_files,
     run_lock,
+    start_record,
     started_from,
     stream_run,
     unlogged_steps,
 )
 from dem_cases.spec import Scene
-from drumflow_base.io import atomic_open, write_json
+from drumflow_base.io import atomic_open, file_sha256, write_json
 from drumflow_base.run_record import children_cpu_s
 
 FILL_DECK = "in.fill"
@@ -119,14 +119,6 @@ def fill_deck(rundir: str | Path) -> str:
     return "\n".join([header, *lines[: end + 1], ""])
 
 
-def _sha256(path: Path) -> str:
-    digest = hashlib.sha256()
-    with path.open("rb") as handle:
-        while chunk := handle.read(1 << 20):
-            digest.update(chunk)
-    return digest.hexdigest()
-
-
 def _folder_key(rundir: Path, data: dict) -> str:
     key = data["derived"].get("fill_key")
     if not isinstance(key, str):
@@ -145,10 +137,10 @@ def read_fill(filldir: str | Path) -> dict | None:
         record = json.loads((filldir / FILL_MARKER).read_text())
         restart = filldir / record["restart"]
         whole = restart.is_file() and restart.stat().st_size == record["restart_bytes"]
-        if not whole or _sha256(restart) != record["restart_sha256"]:
+        if not whole or file_sha256(restart) != record["restart_sha256"]:
             return None
         log = filldir / record["log"]
-        if not log.is_file() or _sha256(log) != record["log_sha256"]:
+        if not log.is_file() or file_sha256(log) != record["log_sha256"]:
             return None
     except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
         return None
@@ -266,9 +258,9 @@ def _fill_locked(filldir: Path, data: dict, key: str, *, nprocs: int, force: boo
         "atoms": last.atoms,
         "restart": str(restart.relative_to(filldir)),
         "restart_bytes": restart.stat().st_size,
-        "restart_sha256": _sha256(restart),
+        "restart_sha256": file_sha256(restart),
         "log": LOG_NAME,
-        "log_sha256": _sha256(filldir / LOG_NAME),
+        "log_sha256": file_sha256(filldir / LOG_NAME),
         "cpu_time_s": cpu_time,
         "wall_time_s": wall_time,
         "nprocs": nprocs,
@@ -378,14 +370,7 @@ def fill_source(rundir: str | Path) -> dict | None:
 
     The record of ``fill_source.json`` counts only while the fill's log is
     still the case's ``log.liggghts.1``: a run started again from step 0
-    (``--fresh``) removes it, and the case then filled the drum itself.
+    (``--fresh``) removes it, and the case then filled the drum itself
+    (:func:`dem_cases.runner.start_record`).
     """
-    rundir = Path(rundir)
-    try:
-        record = json.loads((rundir / FILL_SOURCE).read_text())
-        log = rundir / record["log"]
-        if not log.is_file() or _sha256(log) != record["log_sha256"]:
-            return None
-    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
-        return None
-    return record
+    return start_record(rundir, FILL_SOURCE)

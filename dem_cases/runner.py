@@ -52,6 +52,7 @@ import hashlib
 import math
 import os
 import re
+import json
 import shutil
 import signal
 import struct
@@ -67,7 +68,7 @@ from dem_cases.deck import DECK_FILES
 from dem_cases.diagnostics import compute_diagnostics
 from dem_cases.errors import RenderError, RunError
 from dem_cases.logs import LogParser, ThermoRow, parse_log
-from drumflow_base.io import write_json
+from drumflow_base.io import file_sha256, write_json
 from drumflow_base.run_record import (
     DIAGNOSTICS_NAME,
     SCENE_NAME,
@@ -366,6 +367,24 @@ def started_from(rundir: Path, data: dict) -> tuple[bool, tuple[int, Path] | Non
         finished = True
     rows, _, _ = merged_rows(previous_logs(rundir))
     return finished, newest_complete_restart(rundir, rows[-1].step if rows else -1)
+
+
+def start_record(rundir: str | Path, name: str) -> dict | None:
+    """The record ``name`` (``fill_source.json``, ``branch_source.json``) of where a run started, or None.
+
+    It counts only while the log it names is still the run's, with the
+    checksum it recorded: a run started again from step 0 removes that log,
+    and the record then says nothing.
+    """
+    rundir = Path(rundir)
+    try:
+        record = json.loads((rundir / name).read_text())
+        log = rundir / record["log"]
+        if not log.is_file() or file_sha256(log) != record["log_sha256"]:
+            return None
+    except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+        return None
+    return record
 
 
 def discard_attempts(rundir: Path) -> None:

@@ -11,6 +11,7 @@ Progress that goes to the terminal and to a log at once goes through a
 """
 
 import errno
+import hashlib
 import json
 import os
 import tempfile
@@ -181,3 +182,22 @@ class Tee:
 
     def flush(self) -> None:
         """Nothing to do: every write is flushed already."""
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """The SHA-256 of a file's bytes, in hex, read in 1 MiB chunks.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> with tempfile.TemporaryDirectory() as folder:
+    ...     path = pathlib.Path(folder) / "x"
+    ...     _ = path.write_bytes(b"abc")
+    ...     file_sha256(path)[:16]
+    'ba7816bf8f01cfea'
+    """
+    digest = hashlib.sha256()
+    with open(path, "rb") as handle:
+        while chunk := handle.read(1 << 20):
+            digest.update(chunk)
+    return digest.hexdigest()
