@@ -1,36 +1,24 @@
 """Helpers for the workflow tests: Snakemake in a folder of its own, with a given config."""
 
-import os
 import re
-import signal
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
 import yaml
 
-REPO = Path(__file__).resolve().parents[2]
-CONFIG_DIR = REPO / "config"
-SNAKEMAKE = str(Path(sys.executable).with_name("snakemake"))
+from drumflow import kill_anywhere
+from drumflow.kill_anywhere import CONFIG_DIR, REPO, SNAKEMAKE, snakemake_command
 
-
-def snakemake_command(workdir: Path, *args: str) -> list[str]:
-    """The command line of Snakemake on the repository's workflow, run in `workdir`."""
-    return [SNAKEMAKE, "--snakefile", str(REPO / "Snakefile"), "--directory", str(workdir), *args]
+__all__ = ["CONFIG_DIR", "REPO", "SNAKEMAKE", "planned_jobs", "run_snakemake", "snakemake_command", "write_config"]
 
 
 def run_snakemake(workdir: Path, *args: str, timeout: float = 300.0) -> subprocess.CompletedProcess:
-    """Run Snakemake to the end (in its own process group, killed whole on a time-out)."""
-    with subprocess.Popen(snakemake_command(workdir, *args), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                          text=True, start_new_session=True, cwd=workdir) as process:
-        try:
-            output, _ = process.communicate(timeout=timeout)
-        except subprocess.TimeoutExpired:
-            os.killpg(process.pid, signal.SIGKILL)
-            output, _ = process.communicate()
-            pytest.fail(f"snakemake {' '.join(args)} did not finish within {timeout:.0f} s:\n{output[-4000:]}")
-    return subprocess.CompletedProcess(process.args, process.returncode, output, "")
+    """:func:`drumflow.kill_anywhere.run_snakemake`, its time-out a test failure with the end of the output."""
+    try:
+        return kill_anywhere.run_snakemake(workdir, *args, timeout=timeout)
+    except RuntimeError as exc:
+        pytest.fail(str(exc))
 
 
 def write_config(path: Path, base: str = "smoke.yaml", **changes) -> Path:
