@@ -1,18 +1,17 @@
 """Scene fixtures: the bundled smoke scene as data, and a way to write variants."""
 
-import copy
 from pathlib import Path
 
 import pytest
 import yaml
 
-from dem_cases.spec import builtin_scene
+from tests.dem_cases.scenes import smoke_scene_data
 
 
 @pytest.fixture
 def smoke_data() -> dict:
     """The smoke scene as plain data, fresh for each test."""
-    return copy.deepcopy(yaml.safe_load(builtin_scene("smoke").read_text().replace("5.0e6", "5.0e+6")))
+    return smoke_scene_data()
 
 
 @pytest.fixture

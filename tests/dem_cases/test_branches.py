@@ -6,33 +6,25 @@ and one with another drum is refused. The branch deck itself is checked on
 its text.
 """
 
-import copy
 import io
 from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from dem_cases.branches import BRANCH_DECK, branch_deck, branch_from_case, branch_source
 from dem_cases.deck import render_deck
 from dem_cases.errors import RunError
 from dem_cases.runner import read_run_folder, restart_files, run_case
-from dem_cases.spec import builtin_scene, parse_scene
+from tests.dem_cases.scenes import scene_with, smoke_scene_data
 
 
 def _smoke(**changes):
-    data = yaml.safe_load(builtin_scene("smoke").read_text().replace("5.0e6", "5.0e+6"))
+    """The smoke scene with 0.2 s of transient and of averaging, and dotted fields changed."""
+    data = smoke_scene_data()
     data["phases"]["transient"] = {"seconds": 0.2}
     data["phases"]["average"] = {"seconds": 0.2}
-    data = copy.deepcopy(data)
-    for dotted, value in changes.items():
-        *parents, last = dotted.split(".")
-        node = data
-        for part in parents:
-            node = node.setdefault(part, {})
-        node[last] = value
-    return parse_scene(data)
+    return scene_with(data, **changes)
 
 
 def test_the_branch_deck_is_the_resume_deck_up_to_the_rotation_then_a_restart_at_the_fill_step(tmp_path):

@@ -6,7 +6,6 @@ smoke drum once in LIGGGHTS (about 6 s) and run two cases at two rotation
 rates from it (short phases, about 4 s each).
 """
 
-import copy
 import io
 import json
 from pathlib import Path
@@ -31,20 +30,8 @@ from dem_cases.fills import (
 from dem_cases.logs import LogParser
 from dem_cases.runner import deck_fingerprint, read_run_folder, run_case
 from dem_cases.schedule import plan_schedule
-from dem_cases.spec import parse_scene
 from drumflow_base.cli import run_cli
-
-
-def _scene(data: dict, **changes):
-    """The scene of `data` with dotted fields changed."""
-    data = copy.deepcopy(data)
-    for dotted, value in changes.items():
-        *parents, last = dotted.split(".")
-        node = data
-        for part in parents:
-            node = node.setdefault(part, {})
-        node[last] = value
-    return parse_scene(data)
+from tests.dem_cases.scenes import scene_with, smoke_scene_data
 
 
 SHARING = {
@@ -69,25 +56,25 @@ NOT_SHARING = {
 
 @pytest.mark.parametrize(("field", "value"), list(SHARING.items()), ids=list(SHARING))
 def test_cases_that_differ_in_rotation_or_later_phases_share_a_fill(smoke_data, field, value):
-    assert fill_key(_scene(smoke_data, **{field: value})) == fill_key(_scene(smoke_data))
+    assert fill_key(scene_with(smoke_data, **{field: value})) == fill_key(scene_with(smoke_data))
 
 
 @pytest.mark.parametrize(("field", "value"), list(NOT_SHARING.items()), ids=list(NOT_SHARING))
 def test_cases_that_differ_in_what_fills_the_drum_do_not(smoke_data, field, value):
-    assert fill_key(_scene(smoke_data, **{field: value})) != fill_key(_scene(smoke_data))
+    assert fill_key(scene_with(smoke_data, **{field: value})) != fill_key(scene_with(smoke_data))
 
 
 def test_the_dump_interval_counts_only_through_the_fill_steps(smoke_data):
-    scene = _scene(smoke_data)
+    scene = scene_with(smoke_data)
     for interval in (0.04, 0.1, 0.3):
-        other = _scene(smoke_data, **{"numerics.dump_interval": {"seconds": interval}})
+        other = scene_with(smoke_data, **{"numerics.dump_interval": {"seconds": interval}})
         same_steps = plan_schedule(other).fill == plan_schedule(scene).fill
         assert (fill_key(other) == fill_key(scene)) == same_steps, interval
 
 
 def test_a_branched_case_averages_a_larger_share_of_its_own_steps(smoke_data):
     """The judge prices more averaging from this share of a run's CPU; a branched run's CPU has no fill in it."""
-    schedule = plan_schedule(_scene(smoke_data))
+    schedule = plan_schedule(scene_with(smoke_data))
     fill, transient, average = schedule.fill, schedule.transient, schedule.average
     assert fill > 0 and average > 0
     assert schedule.averaging_share() == pytest.approx(average / (fill + transient + average))
@@ -96,39 +83,39 @@ def test_a_branched_case_averages_a_larger_share_of_its_own_steps(smoke_data):
 
 
 def test_a_hooke_contact_keys_its_stiffness_on_the_impact_speed(smoke_data):
-    hooke = _scene(smoke_data, **{"grains.contact_model": "hooke"})
-    assert fill_key(hooke) != fill_key(_scene(smoke_data))
-    faster = _scene(smoke_data, **{"grains.contact_model": "hooke", "drum.omega": 0.04})
+    hooke = scene_with(smoke_data, **{"grains.contact_model": "hooke"})
+    assert fill_key(hooke) != fill_key(scene_with(smoke_data))
+    faster = scene_with(smoke_data, **{"grains.contact_model": "hooke", "drum.omega": 0.04})
     assert (fill_key(faster) == fill_key(hooke)) == (faster.impact_speed_si == hooke.impact_speed_si)
 
 
 def test_another_liggghts_or_drumflow_does_not_share(smoke_data, monkeypatch):
-    scene = _scene(smoke_data)
+    scene = scene_with(smoke_data)
     key = fill_key(scene)
     monkeypatch.setattr(deck, "liggghts_version", lambda: "0.0-other")  # fill_key is deck's
     assert fill_key(scene) != key
 
 
 def test_rendering_writes_the_key_into_scene_json(smoke_data, tmp_path):
-    scene = _scene(smoke_data)
+    scene = scene_with(smoke_data)
     render_deck(scene, tmp_path)
     assert read_run_folder(tmp_path)["derived"]["fill_key"] == fill_key(scene)
 
 
 def test_groups_hold_two_or_more_cases_named_after_their_first(smoke_data):
     scenes = {
-        "c_omega0.04": _scene(smoke_data, **{"drum.omega": 0.04}),
-        "b_omega0.02": _scene(smoke_data, **{"drum.omega": 0.02}),
-        "a_alone": _scene(smoke_data, seed=9),
-        "d_e0.3_omega0.02": _scene(smoke_data, **{"grains.restitution": 0.3, "drum.omega": 0.02}),
-        "e_e0.3_omega0.03": _scene(smoke_data, **{"grains.restitution": 0.3}),
+        "c_omega0.04": scene_with(smoke_data, **{"drum.omega": 0.04}),
+        "b_omega0.02": scene_with(smoke_data, **{"drum.omega": 0.02}),
+        "a_alone": scene_with(smoke_data, seed=9),
+        "d_e0.3_omega0.02": scene_with(smoke_data, **{"grains.restitution": 0.3, "drum.omega": 0.02}),
+        "e_e0.3_omega0.03": scene_with(smoke_data, **{"grains.restitution": 0.3}),
     }
     assert group_by_fill(scenes) == {"b_omega0.02": ["b_omega0.02", "c_omega0.04"],
                                      "d_e0.3_omega0.02": ["d_e0.3_omega0.02", "e_e0.3_omega0.03"]}
 
 
 def test_the_fill_deck_is_the_fresh_deck_through_its_restart(smoke_data, tmp_path):
-    render_deck(_scene(smoke_data, **{"output.contacts": True}), tmp_path)
+    render_deck(scene_with(smoke_data, **{"output.contacts": True}), tmp_path)
     fresh = (tmp_path / "in.drum").read_text().splitlines()
     deck = fill_deck(tmp_path).splitlines()
     assert deck[0].startswith("#")
@@ -140,7 +127,7 @@ def test_the_fill_deck_is_the_fresh_deck_through_its_restart(smoke_data, tmp_pat
 
 
 def test_a_deck_without_its_restart_has_no_fill(smoke_data, tmp_path):
-    render_deck(_scene(smoke_data), tmp_path)
+    render_deck(scene_with(smoke_data), tmp_path)
     deck = tmp_path / "in.drum"
     deck.write_text("\n".join(line for line in deck.read_text().splitlines() if not line.startswith("write_restart")))
     with pytest.raises(Exception, match="no 'write_restart' line"):
@@ -187,7 +174,7 @@ def rendered(smoke_data, tmp_path):
 
     def render(name: str, **changes) -> Path:
         folder = tmp_path / name
-        render_deck(_scene(smoke_data, **changes), folder)
+        render_deck(scene_with(smoke_data, **changes), folder)
         return folder
 
     return render
@@ -340,20 +327,16 @@ def test_cli_fill_of_an_unrendered_folder_is_one_line(tmp_path, capsys):
 
 @pytest.fixture(scope="module")
 def branched(tmp_path_factory):
-    import yaml
-
-    from dem_cases.spec import builtin_scene
-
-    data = yaml.safe_load(builtin_scene("smoke").read_text().replace("5.0e6", "5.0e+6"))
+    data = smoke_scene_data()
     data["phases"]["transient"] = {"seconds": 0.2}
     data["phases"]["average"] = {"seconds": 0.2}
     root = tmp_path_factory.mktemp("fills")
     cases = {}
     for omega in (0.02, 0.04):
         cases[omega] = root / f"omega{omega}"
-        render_deck(_scene(data, **{"drum.omega": omega}), cases[omega])
+        render_deck(scene_with(data, **{"drum.omega": omega}), cases[omega])
     filldir = root / "fill"
-    render_deck(_scene(data, **{"drum.omega": 0.02}), filldir)
+    render_deck(scene_with(data, **{"drum.omega": 0.02}), filldir)
     stream = io.StringIO()
     fill = run_fill(filldir, nprocs=1, progress_stream=stream)
     diagnostics = {}
