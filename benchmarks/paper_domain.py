@@ -38,7 +38,7 @@ import sys
 from pathlib import Path
 
 from dem_cases.domain import R_OVER_LAMBDA_MIN, layer_thickness
-from dem_cases.fills import fill_key
+from dem_cases.fills import fill_key, group_by_fill
 from dem_cases.regimes import FROUDE_CASCADING
 from dem_cases.schedule import plan_schedule
 from drumflow.campaign.cases import load_campaign_config
@@ -54,24 +54,33 @@ DOMAIN = R_OVER_LAMBDA_MIN
 """R/lambda from which the dropped e^(-R/lambda) terms of Eqs. 9-12 are 5% (dem_cases.domain)."""
 
 
+def shared_fill_cases(checked: dict) -> set[str]:
+    """The cases of a checked config that start from a shared fill: the workflow's groups (``dem.share_fills``).
+
+    As ``workflow/rules/common.smk`` groups them, with :func:`dem_cases.fills.group_by_fill` over the cases
+    that are not branched from another case's bed.
+    """
+    if not checked["config"]["dem"].get("share_fills", True):
+        return set()
+    groups = group_by_fill({name: case.scene for name, case in checked["cases"].items() if case.branch_from is None})
+    return {name for names in groups.values() for name in names}
+
+
 def size_campaign(config_path: Path, rate: float, lam: float, gamma0: float) -> tuple[list[dict], float]:
     """One row per case (its cost and predicted R/lambda) and the campaign's core-hours, shared fills once."""
     checked = load_campaign_config(config_path, base_dir=config_path.resolve().parent.parent)
     cases = list(checked["cases"].values())
-    share = checked["config"]["dem"].get("share_fills", True)
-    keys: dict[str, list[str]] = {}
-    for case in cases:
-        if case.branch_from is None:  # a branched case starts from its parent's flowing bed, not a fill
-            keys.setdefault(fill_key(case.scene), []).append(case.name)
+    sharing = shared_fill_cases(checked)
     rows, seen, total = [], set(), 0.0
     for case in cases:
         scene = case.scene
         schedule = plan_schedule(scene)
         grains = schedule.insertion.particle_count
         key = fill_key(scene, schedule)
-        shared = share and len(keys.get(key, ())) > 1 and case.branch_from is None
-        fill_counted = not (shared and key in seen) and case.branch_from is None
-        if case.branch_from is None:
+        shared = case.name in sharing
+        # a branched case starts from its parent's flowing bed, not a fill; a shared fill counts once
+        fill_counted = case.branch_from is None and not (shared and key in seen)
+        if shared:
             seen.add(key)
         steps = schedule.transient + schedule.average + (schedule.fill if fill_counted else 0)
         core_hours = grains * steps / rate / 3600.0
@@ -102,12 +111,7 @@ def collect_campaign(workdir: Path, config_path: Path, outdir: Path) -> tuple[li
     checked = load_campaign_config(config_path, base_dir=config_path.resolve().parent.parent)
     results = workdir / "results"
     rows, missing = [], []
-    share = checked["config"]["dem"].get("share_fills", True)
-    keys: dict[str, list[str]] = {}
-    for other in checked["cases"].values():
-        if other.branch_from is None:
-            keys.setdefault(fill_key(other.scene), []).append(other.name)
-    shared_fill = {n for names in keys.values() if share and len(names) > 1 for n in names}
+    shared_fill = shared_fill_cases(checked)
     for name, case in sorted(checked["cases"].items()):
         plain = results / "coarse_grain_profiles" / name / "profiles.csv"
         stress = results / "coarse_grain_stress" / name / "profiles.csv"
