@@ -62,3 +62,16 @@ def test_an_unknown_case_or_a_bad_file_is_one_line_and_writes_nothing(tmp_path):
     done = _run(campaign, "--branched", "b", "--from-fill", "b")
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1
     assert "not a judged campaign.json" in done.stderr
+
+
+def test_a_quantity_without_an_error_is_not_tested(tmp_path):
+    campaign = tmp_path / "campaign.json"
+    branched = {**_case("b", 0.70, 0.006), "decay_length": None, "decay_length_err": None}
+    campaign.write_text(json.dumps({"cases": [branched, _case("f1", 0.70, 0.006)]}))
+    out = tmp_path / "eq.csv"
+    done = _run(campaign, "--branched", "b", "--from-fill", "f1", "-o", str(out))
+    assert done.returncode == 0, done.stderr
+    assert "b vs f1: decay_length: not tested (no value with an error)" in done.stdout
+    with out.open(newline="") as handle:
+        verdicts = {r["quantity"]: r["verdict"] for r in csv.DictReader(handle)}
+    assert verdicts["decay_length"] == "not tested" and verdicts["gamma0"] == "holds"
